@@ -1,0 +1,145 @@
+"""The ``tsvdag`` command line: build, voxelize, verify, demo.
+
+Every command prints one ``error: ...`` line and exits with status 2 on bad input; ``verify``
+exits 1 when the decoded structure differs from the input voxels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tsvdag.errors import TsvdagInputError
+
+METHODS = ("svdag",)
+
+
+def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
+    p.add_argument("input", help="mesh file, scene:NAME, .svo file, or .npy/.npz voxel coordinates (N, 3)")
+    p.add_argument("--resolution", type=int, help="grid resolution (power of two, 4..65536); required for meshes and arrays")
+    p.add_argument("--voxelization", type=int, choices=(6, 26), default=6, help="6-separating (default) or 26-separating (conservative)")
+    if method:
+        p.add_argument("--method", choices=METHODS, default="svdag", help="DAG construction method")
+    p.add_argument("--quiet", action="store_true", help="no progress bars or tables")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tsvdag", description="Transform-aware sparse voxel DAGs")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    b = sub.add_parser("build", help="voxelize or load INPUT, build a DAG, print statistics")
+    _add_input_args(b)
+    b.add_argument("--out", help="write the DAG as an .svo file")
+    b.add_argument("--stats", help="write statistics as JSON")
+    b.add_argument("--verify", action="store_true", help="also decode and compare with the input voxels")
+
+    v = sub.add_parser("voxelize", help="voxelize a mesh into .npy coordinates or an .svo file")
+    _add_input_args(v, method=False)
+    v.add_argument("--out", required=True, help="output FILE.npy (int32 (N, 3) coordinates) or FILE.svo")
+
+    c = sub.add_parser("verify", help="build, decode and compare exactly with the input; exit 0 only if equal")
+    _add_input_args(c)
+    c.add_argument("--stats", help="write statistics as JSON")
+
+    d = sub.add_parser("demo", help="build and verify the bundled default scene")
+    d.add_argument("--scene", default=None, help="bundled scene name (default: gyroid)")
+    d.add_argument("--resolution", type=int, default=256)
+    d.add_argument("--stats", help="write statistics as JSON")
+    d.add_argument("--quiet", action="store_true")
+    return parser
+
+
+def _build(args, verify: bool) -> tuple[dict, bool]:
+    from tsvdag.dag import build_svdag
+    from tsvdag.inputs import load_input
+    from tsvdag.stats import peak_rss_mb, structure_stats
+    from tsvdag.verify import verify
+
+    loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
+    timings = dict(loaded.timings_s)
+    t0 = time.perf_counter()
+    dag = build_svdag(loaded.bricks)
+    timings["build"] = time.perf_counter() - t0
+    stats = structure_stats(loaded.bricks, dag, getattr(args, "method", "svdag"))
+    stats["input"] = str(args.input)
+    stats["input_kind"] = loaded.kind
+    if loaded.kind in ("mesh", "scene"):
+        stats["voxelization"] = args.voxelization
+    ok = True
+    if verify:
+        t0 = time.perf_counter()
+        ok = verify(dag, loaded.bricks)
+        timings["verify"] = time.perf_counter() - t0
+        stats["verified"] = ok
+    stats["timings_s"] = timings
+    stats["peak_rss_mb"] = peak_rss_mb()
+    if getattr(args, "out", None):
+        from tsvdag.svo_io import write_svo
+
+        write_svo(dag, args.out)
+    return stats, ok
+
+
+def _emit(stats: dict, args) -> None:
+    from tsvdag.stats import format_table
+
+    if getattr(args, "stats", None):
+        Path(args.stats).write_text(json.dumps(stats, indent=2) + "\n")
+    if not args.quiet:
+        print(format_table(stats))
+
+
+def _voxelize(args) -> None:
+    from tsvdag.dag import build_svdag
+    from tsvdag.inputs import load_input
+    from tsvdag.svo_io import write_svo
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".npy", ".svo"):
+        raise TsvdagInputError(f"{out}: output must end in .npy or .svo")
+    loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
+    if out.suffix.lower() == ".npy":
+        np.save(out, loaded.bricks.to_voxels())
+    else:
+        write_svo(build_svdag(loaded.bricks), out)
+    if not args.quiet:
+        print(f"{loaded.bricks.num_voxels:,} voxels -> {out}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "voxelize":
+            _voxelize(args)
+            return 0
+        if args.command == "demo":
+            from tsvdag.scenes import DEFAULT_SCENE
+
+            args.input = "scene:" + (args.scene or DEFAULT_SCENE)
+            args.voxelization, args.method, args.out = 6, "svdag", None
+        stats, ok = _build(args, verify=args.command in ("verify", "demo") or getattr(args, "verify", False))
+        _emit(stats, args)
+        if not ok:
+            print("error: decoded structure differs from the input voxels", file=sys.stderr)
+            return 1
+        if args.command in ("verify", "demo") and not args.quiet:
+            print("verify: exact")
+        return 0
+    except TsvdagInputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

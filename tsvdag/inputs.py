@@ -1,0 +1,104 @@
+"""One entry point from any supported input to a voxel set (DESIGN §1, §6).
+
+Inputs: a mesh file (anything trimesh reads), a bundled scene ``scene:NAME``, the authors'
+``.svo`` files, and ``.npy``/``.npz`` arrays of integer voxel coordinates (N, 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from tsvdag.bricks import Bricks, check_resolution
+from tsvdag.dag import SVDAG, expand
+from tsvdag.errors import TsvdagInputError
+
+ARRAY_SUFFIXES = (".npy", ".npz")
+SCENE_PREFIX = "scene:"
+
+
+@dataclass
+class LoadedInput:
+    """A voxel set and where it came from.
+
+    bricks: the voxels; kind: 'mesh' | 'scene' | 'svo' | 'array'; dag: the DAG read from an
+    ``.svo`` file (file node order kept), else None; timings_s: seconds per loading stage.
+    """
+
+    bricks: Bricks
+    kind: str
+    dag: Optional[SVDAG] = None
+    timings_s: dict = field(default_factory=dict)
+
+
+def load_voxel_array(path: str | Path) -> np.ndarray:
+    """Integer voxel coordinates (N, 3) from ``.npy`` or ``.npz`` (key ``voxels`` or the only array)."""
+    path = Path(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as e:
+        raise TsvdagInputError(f"{path}: cannot read voxel array: {e}") from None
+    if isinstance(data, np.lib.npyio.NpzFile):
+        with data:
+            names = data.files
+            if "voxels" in names:
+                return data["voxels"]
+            if len(names) == 1:
+                return data[names[0]]
+            raise TsvdagInputError(f"{path}: .npz must hold an array 'voxels' (found {', '.join(names) or 'none'})")
+    return data
+
+
+def load_input(
+    source: str | Path, resolution: Optional[int] = None, separability: int = 6, progress: bool = False
+) -> LoadedInput:
+    """Voxel set of ``source``; ``resolution`` is required for meshes and arrays."""
+    import time
+
+    from tsvdag.meshio import load_mesh
+    from tsvdag.scenes import make_scene
+    from tsvdag.svo_io import read_svo
+    from tsvdag.voxelize import voxelize_mesh
+
+    text = str(source)
+    timings: dict = {}
+    t0 = time.perf_counter()
+    if text.startswith(SCENE_PREFIX) or Path(text).suffix.lower() not in (".svo",) + ARRAY_SUFFIXES:
+        if resolution is None:
+            raise TsvdagInputError(f"{text}: --resolution is required for mesh input")
+        resolution = check_resolution(resolution)
+        if text.startswith(SCENE_PREFIX):
+            vertices, faces = make_scene(text[len(SCENE_PREFIX):])
+            kind = "scene"
+        else:
+            vertices, faces = load_mesh(text)
+            kind = "mesh"
+        timings["load"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        bricks = voxelize_mesh(vertices, faces, resolution, separability, progress)
+        timings["voxelize"] = time.perf_counter() - t1
+        return LoadedInput(bricks, kind, timings_s=timings)
+    path = Path(text)
+    if not path.is_file():
+        raise TsvdagInputError(f"{path}: no such file")
+    if path.suffix.lower() == ".svo":
+        dag = read_svo(path)
+        if resolution is not None and check_resolution(resolution) != dag.resolution:
+            raise TsvdagInputError(f"{path}: file has resolution {dag.resolution}, not {resolution}")
+        timings["load"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        bricks = expand(dag)
+        timings["decode_input"] = time.perf_counter() - t1
+        return LoadedInput(bricks, "svo", dag=dag, timings_s=timings)
+    if resolution is None:
+        raise TsvdagInputError(f"{path}: --resolution is required for voxel arrays")
+    voxels = load_voxel_array(path)
+    try:
+        bricks = Bricks.from_voxels(voxels, resolution)
+    except TsvdagInputError as e:
+        raise TsvdagInputError(f"{path}: {e}") from None
+    timings["load"] = time.perf_counter() - t0
+    return LoadedInput(bricks, "array", timings_s=timings)
