@@ -1,0 +1,43 @@
+"""Shared fixtures: locations of the shared oracle data (tests skip cleanly without it)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+MESHES = SHARED / "meshes"
+REFERENCE = SHARED / "reference"
+
+MESH_FILES = {
+    "bunny": "stanford_bunny_zipper.ply",
+    "dragon": "stanford_dragon_vrip.ply",
+    "armadillo": "stanford_armadillo_86k.obj",
+    "bunny_watertight": "stanford_bunny_watertight_odedstein.obj",
+    "tower": "artist_dragon_tower_holes.obj",
+}
+
+
+def need(path: Path) -> Path:
+    if not path.exists():
+        pytest.skip(f"shared data not available: {path}")
+    return path
+
+
+@pytest.fixture(scope="session")
+def reference() -> dict:
+    return json.loads(need(REFERENCE / "reference.json").read_text())
+
+
+_mesh_cache: dict = {}
+
+
+def shared_mesh(name: str):
+    """(vertices, faces) of a shared mesh, loaded once per session."""
+    from tsvdag.meshio import load_mesh
+
+    if name not in _mesh_cache:
+        _mesh_cache[name] = load_mesh(need(MESHES / MESH_FILES[name]))
+    return _mesh_cache[name]
