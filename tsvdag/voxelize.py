@@ -24,6 +24,8 @@ whole box. Work is chunked so memory is bounded by the chunk and the output bric
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Iterator
 
@@ -55,23 +57,30 @@ def fit_to_grid(vertices: np.ndarray, resolution: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Triangles:
-    """Per-triangle constants of the Schwarz–Seidel tests for one tile, float32 unless noted.
+    """Non-degenerate triangles of one tile with their test constants, float32 unless noted.
 
-    v: (T, 3, 3) vertices; n: (T, 3) normal (unnormalised); d1, d2: (T,) plane offsets;
-    lo, hi: (T, 3) bounding box; ne: (T, 3 axes, 3 edges, 2) edge normals in each axis plane;
-    de: (T, 3, 3) edge offsets; has_plane: bool (T, 3) = |n[axis]| > 0; dominant: int (T,).
+    v: (T, 3, 3) vertices; n: (T, 3) unnormalised normal; lo, hi: (T, 3) bounding box;
+    dominant: int (T,) axis of the largest |n|; table: (T, TABLE_WIDTH) the constants of the
+    plane and edge tests packed per triangle, so that a candidate voxel gathers one row.
     """
 
     v: np.ndarray
     n: np.ndarray
-    d1: np.ndarray
-    d2: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
-    ne: np.ndarray
-    de: np.ndarray
-    has_plane: np.ndarray
     dominant: np.ndarray
+    table: np.ndarray
+
+
+# Columns of the packed table: normal, the two plane offsets, then for each axis plane the
+# three edge normals (2 each) and offsets, and whether the plane's edge tests apply.
+_NRM, _D1, _D2, _EDGES, _HAS_PLANE = 0, 3, 4, 5, 32
+TABLE_WIDTH = 35
+
+
+def _edge_cols(axis: int, edge: int) -> tuple[int, int, int]:
+    base = _EDGES + 9 * axis + 3 * edge
+    return base, base + 1, base + 2
 
 
 def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -110,8 +119,9 @@ def _triangle_tables(v: np.ndarray, conservative: bool) -> _Triangles:
         base = _dot3(n, _HALF - v0)
         d1 = base + half_n
         d2 = base - half_n
-    ne = np.empty((v.shape[0], 3, 3, 2), _F)
-    de = np.empty((v.shape[0], 3, 3), _F)
+    table = np.empty((v.shape[0], TABLE_WIDTH), _F)
+    table[:, _NRM:_NRM + 3], table[:, _D1], table[:, _D2] = n, d1, d2
+    table[:, _HAS_PLANE:_HAS_PLANE + 3] = abs_n > 0
     for axis, (a1, a2) in enumerate(OTHER_AXES):
         sign = np.where(n[:, axis] >= 0, _ONE, -_ONE)[:, None]
         n0 = -e[:, :, a2] * sign  # (T, 3 edges)
@@ -122,33 +132,45 @@ def _triangle_tables(v: np.ndarray, conservative: bool) -> _Triangles:
         else:
             a0, a1_ = np.abs(n0), np.abs(n1)
             d = (n0 * (_HALF - p0) + n1 * (_HALF - p1)) + _HALF * np.where(a0 > a1_, a0, a1_)
-        ne[:, axis, :, 0], ne[:, axis, :, 1], de[:, axis] = n0, n1, d
-    return _Triangles(
-        v=v, n=n, d1=d1, d2=d2, lo=v.min(axis=1), hi=v.max(axis=1), ne=ne, de=de,
-        has_plane=abs_n > 0, dominant=dominant,
-    )
+        for edge in range(3):
+            c0, c1, c2 = _edge_cols(axis, edge)
+            table[:, c0], table[:, c1], table[:, c2] = n0[:, edge], n1[:, edge], d[:, edge]
+    return _Triangles(v=v, n=n, lo=v.min(axis=1), hi=v.max(axis=1), dominant=dominant, table=table)
 
 
-def _passes_plane_2d(tri: _Triangles, t: np.ndarray, axis: int, p: np.ndarray) -> np.ndarray:
-    """Schwarz–Seidel 2D test in the plane orthogonal to ``axis``.
+def _passes_edges(table: np.ndarray, t: np.ndarray, axis: int, p: np.ndarray) -> np.ndarray:
+    """Schwarz–Seidel edge tests in the plane orthogonal to ``axis``.
 
-    t: int (k,) triangle indices; p: float32 (k, 3) voxel corners. Returns bool (k,).
+    table: the packed constants; t: int (k,) triangle of each candidate; p: float32 (k, 3)
+    voxel corners. The bounding-box part of the 2D test is not repeated here: candidates are
+    enumerated inside the exact box range (see :func:`_box_range`). Returns bool (k,).
     """
     a1, a2 = OTHER_AXES[axis]
     q1, q2 = p[:, a1], p[:, a2]
-    lo, hi = tri.lo[t], tri.hi[t]
-    ok = ~((q1 + _ONE < lo[:, a1]) | (q2 + _ONE < lo[:, a2]) | (q1 > hi[:, a1]) | (q2 > hi[:, a2]))
-    ne, de = tri.ne[t, axis], tri.de[t, axis]
-    inside = np.ones_like(ok)
-    for i in range(3):
-        inside &= (q1 * ne[:, i, 0] + q2 * ne[:, i, 1]) + de[:, i] >= 0
-    return ok & (inside | ~tri.has_plane[t, axis])
+    base = _EDGES + 9 * axis
+    rows = table[t, base : base + 9]  # one contiguous gather: much faster than nine
+    inside = (q1 * rows[:, 0] + q2 * rows[:, 1]) + rows[:, 2] >= 0
+    inside &= (q1 * rows[:, 3] + q2 * rows[:, 4]) + rows[:, 5] >= 0
+    inside &= (q1 * rows[:, 6] + q2 * rows[:, 7]) + rows[:, 8] >= 0
+    return inside | (table[t, _HAS_PLANE + axis] == 0)
 
 
-def _passes_plane_3d(tri: _Triangles, t: np.ndarray, p: np.ndarray) -> np.ndarray:
+def _passes_plane(table: np.ndarray, t: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Triangle-plane test: the plane crosses the voxel's critical segment. bool (k,)."""
-    d = _dot3(tri.n[t], p)
-    return (d + tri.d1[t]) * (d + tri.d2[t]) <= 0
+    rows = table[t, _NRM : _D2 + 1]
+    d = _dot3(rows, p)
+    return (d + rows[:, 3]) * (d + rows[:, 4]) <= 0
+
+
+def _box_range(lo: np.ndarray, hi: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Integer voxel range [first, last] per axis that passes the box-overlap tests, clipped.
+
+    The authors' test rejects voxel q when q + 1 < lo or q > hi (float32, exact for integer
+    q < 2^24), so exactly q in [ceil(lo) - 1, floor(hi)] passes.
+    """
+    first = np.maximum(np.ceil(lo).astype(np.int64) - 1, 0)
+    last = np.minimum(np.floor(hi).astype(np.int64), size - 1)
+    return first, last
 
 
 def _columns(tri: _Triangles, t: np.ndarray, axis: int, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -158,12 +180,10 @@ def _columns(tri: _Triangles, t: np.ndarray, axis: int, size: int) -> tuple[np.n
     OTHER_AXES[axis].
     """
     a1, a2 = OTHER_AXES[axis]
-    u0 = np.clip(np.floor(tri.lo[t, a1]).astype(np.int64) - 1, 0, size - 1)
-    u1 = np.clip(np.floor(tri.hi[t, a1]).astype(np.int64) + 1, 0, size - 1)
-    w0 = np.clip(np.floor(tri.lo[t, a2]).astype(np.int64) - 1, 0, size - 1)
-    w1 = np.clip(np.floor(tri.hi[t, a2]).astype(np.int64) + 1, 0, size - 1)
+    first, last = _box_range(tri.lo[t], tri.hi[t], size)
+    u0, u1, w0, w1 = first[:, a1], last[:, a1], first[:, a2], last[:, a2]
     nu = u1 - u0 + 1
-    count = nu * (w1 - w0 + 1)
+    count = np.maximum(nu, 0) * np.maximum(w1 - w0 + 1, 0)
     idx = np.repeat(np.arange(t.shape[0]), count)
     local = np.arange(idx.shape[0]) - np.repeat(np.cumsum(count) - count, count)
     return t[idx], u0[idx] + local % nu[idx], w0[idx] + local // nu[idx]
@@ -176,7 +196,7 @@ def _column_voxels(
     a1, a2 = OTHER_AXES[axis]
     p = np.zeros((t.shape[0], 3), _F)
     p[:, a1], p[:, a2] = u, w
-    keep = _passes_plane_2d(tri, t, axis, p)
+    keep = _passes_edges(tri.table, t, axis, p)  # the dominant plane's test ignores the depth
     t, u, w = t[keep], u[keep], w[keep]
     # Depth of the triangle plane at the column centre, float64: only to pick candidates.
     n = tri.n[t].astype(np.float64)
@@ -184,8 +204,9 @@ def _column_voxels(
     depth = (offset - n[:, a1] * (u + 0.5) - n[:, a2] * (w + 0.5)) / n[:, axis]
     spread = 0.5 * (np.abs(n[:, a1]) + np.abs(n[:, a2])) / np.abs(n[:, axis]) if conservative else 0.0
     margin = 0.05 + 1e-5 * size
-    first = np.clip(np.ceil(depth - spread - 1.0 - margin), 0, size - 1).astype(np.int64)
-    last = np.clip(np.floor(depth + spread + margin), 0, size - 1).astype(np.int64)
+    box_first, box_last = _box_range(tri.lo[t, axis], tri.hi[t, axis], size)
+    first = np.maximum(np.ceil(depth - spread - 1.0 - margin).astype(np.int64), box_first)
+    last = np.minimum(np.floor(depth + spread + margin).astype(np.int64), box_last)
     count = np.maximum(last - first + 1, 0)
     idx = np.repeat(np.arange(t.shape[0]), count)
     depth_idx = first[idx] + np.arange(idx.shape[0]) - np.repeat(np.cumsum(count) - count, count)
@@ -193,9 +214,9 @@ def _column_voxels(
     vox = np.empty((t.shape[0], 3), np.int64)
     vox[:, a1], vox[:, a2], vox[:, axis] = u[idx], w[idx], depth_idx
     p = vox.astype(_F)
-    keep = _passes_plane_3d(tri, t, p)
-    keep &= _passes_plane_2d(tri, t, a1, p)
-    keep &= _passes_plane_2d(tri, t, a2, p)
+    keep = _passes_plane(tri.table, t, p)
+    keep &= _passes_edges(tri.table, t, a1, p)
+    keep &= _passes_edges(tri.table, t, a2, p)
     return vox[keep]
 
 
@@ -240,41 +261,44 @@ def voxelize_triangles(
     size = resolution // per_axis
     lo_all, hi_all = verts.min(axis=1), verts.max(axis=1)
     tiles = morton.decode(np.arange(per_axis**3, dtype=np.uint64))
-    keys_out, masks_out = [], []
-    bar = _progress(progress, len(faces) * 1.0)
-    for tile in tiles:
-        start = (tile * size).astype(_F)
-        near = np.all((hi_all >= start - 1) & (lo_all <= start + size + 1), axis=1)
-        if not near.any():
-            continue
-        tri = _triangle_tables(verts[near] + (-start), conservative)
+    near = [np.flatnonzero(np.all((hi_all >= t * size - 1) & (lo_all <= (t + 1) * size + 1), axis=1)) for t in tiles]
+    bar = _progress(progress, float(sum(len(n) for n in near)))
+
+    def one_tile(i: int) -> tuple[np.ndarray, np.ndarray]:
         tile_keys, tile_masks = [], []
-        for axis in range(3):
-            t_axis = np.flatnonzero(tri.dominant == axis)
-            if t_axis.size == 0:
-                continue
-            a1, a2 = OTHER_AXES[axis]
-            ext1 = np.clip(tri.hi[t_axis, a1], 0, size) - np.clip(tri.lo[t_axis, a1], 0, size) + 3
-            ext2 = np.clip(tri.hi[t_axis, a2], 0, size) - np.clip(tri.lo[t_axis, a2], 0, size) + 3
-            for part in _chunks((ext1 * ext2).astype(np.int64), CHUNK_COLUMNS):
-                t, u, w = _columns(tri, t_axis[part], axis, size)
-                vox = _column_voxels(tri, t, axis, u, w, size, conservative) + (tile * size)
-                if vox.shape[0]:
+        if len(near[i]):
+            tri = _triangle_tables(verts[near[i]] + (-(tiles[i] * size).astype(_F)), conservative)
+            for axis in range(3):
+                for t, u, w in _column_batches(tri, axis, size):
+                    vox = _column_voxels(tri, t, axis, u, w, size, conservative) + (tiles[i] * size)
                     b = Bricks.from_voxels_unchecked(vox, resolution)
                     tile_keys.append(b.keys)
                     tile_masks.append(b.masks)
-                bar.update(part.stop - part.start)
-        if tile_keys:
-            merged = Bricks.from_keys_and_bits(resolution, np.concatenate(tile_keys), np.concatenate(tile_masks))
-            keys_out.append(merged.keys)
-            masks_out.append(merged.masks)
+            bar.update(len(near[i]))
+        if not tile_keys:
+            return np.zeros(0, np.uint64), np.zeros(0, np.uint64)
+        merged = Bricks.from_keys_and_bits(resolution, np.concatenate(tile_keys), np.concatenate(tile_masks))
+        return merged.keys, merged.masks
+
+    # numpy releases the GIL in its kernels, so threads over tiles use every core.
+    with ThreadPoolExecutor(max_workers=min(os.cpu_count() or 1, len(tiles))) as pool:
+        parts = list(pool.map(one_tile, range(len(tiles))))
     bar.close()
-    if not keys_out:
-        return Bricks.empty(resolution)
-    keys, masks = np.concatenate(keys_out), np.concatenate(masks_out)
+    keys = np.concatenate([k for k, _ in parts])
+    masks = np.concatenate([m for _, m in parts])
     if size >= 4:  # tiles are whole bricks in Morton order: already sorted and disjoint
         return Bricks(resolution, keys, masks)
     return Bricks.from_keys_and_bits(resolution, keys, masks)
+
+
+def _column_batches(tri: _Triangles, axis: int, size: int) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Columns of the triangles dominant on ``axis``, about CHUNK_COLUMNS at a time."""
+    t_axis = np.flatnonzero(tri.dominant == axis)
+    a1, a2 = OTHER_AXES[axis]
+    ext1 = np.clip(tri.hi[t_axis, a1], 0, size) - np.clip(tri.lo[t_axis, a1], 0, size) + 2
+    ext2 = np.clip(tri.hi[t_axis, a2], 0, size) - np.clip(tri.lo[t_axis, a2], 0, size) + 2
+    for part in _chunks((ext1 * ext2).astype(np.int64), CHUNK_COLUMNS):
+        yield _columns(tri, t_axis[part], axis, size)
 
 
 def _progress(enabled: bool, total: float):
