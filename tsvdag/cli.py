@@ -54,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _build(args, verify: bool) -> tuple[dict, bool]:
+def _build(args, check: bool) -> tuple[dict, bool]:
     from tsvdag.dag import build_svdag
     from tsvdag.inputs import load_input
     from tsvdag.stats import peak_rss_mb, structure_stats
@@ -71,7 +71,7 @@ def _build(args, verify: bool) -> tuple[dict, bool]:
     if loaded.kind in ("mesh", "scene"):
         stats["voxelization"] = args.voxelization
     ok = True
-    if verify:
+    if check:
         t0 = time.perf_counter()
         ok = verify(dag, loaded.bricks)
         timings["verify"] = time.perf_counter() - t0
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
 
             args.input = "scene:" + (args.scene or DEFAULT_SCENE)
             args.voxelization, args.method, args.out = 6, "svdag", None
-        stats, ok = _build(args, verify=args.command in ("verify", "demo") or getattr(args, "verify", False))
+        stats, ok = _build(args, check=args.command in ("verify", "demo") or getattr(args, "verify", False))
         _emit(stats, args)
         if not ok:
             print("error: decoded structure differs from the input voxels", file=sys.stderr)

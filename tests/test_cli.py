@@ -1,0 +1,46 @@
+"""The main CLI paths on small inputs: demo, build/verify on .svo and arrays, outputs."""
+
+import json
+
+import numpy as np
+
+from conftest import REFERENCE, need
+from tsvdag import Bricks, build_svdag, read_svo, write_svo
+from tsvdag.cli import main
+
+
+def test_demo_runs_and_verifies(capsys, tmp_path):
+    assert main(["demo", "--resolution", "32", "--stats", str(tmp_path / "s.json")]) == 0
+    out = capsys.readouterr().out
+    assert "verify: exact" in out and "svdag32" in out
+    stats = json.loads((tmp_path / "s.json").read_text())
+    assert stats["verified"] is True and stats["input"] == "scene:gyroid"
+
+
+def test_build_svo_writes_stats_and_rebuilt_file(tmp_path):
+    grid = np.random.default_rng(0).random((64, 64, 64)) < 0.05
+    bricks = Bricks.from_dense(grid)
+    write_svo(build_svdag(bricks), tmp_path / "in.svo")
+    rc = main(["build", str(tmp_path / "in.svo"), "--quiet", "--out", str(tmp_path / "out.svo"),
+               "--stats", str(tmp_path / "s.json")])
+    assert rc == 0
+    stats = json.loads((tmp_path / "s.json").read_text())
+    assert "verified" not in stats  # build verifies only when asked
+    assert stats["num_voxels"] == int(grid.sum())
+    assert stats["levels"] == read_svo(tmp_path / "out.svo").level_counts()
+    assert stats["total_items"] == sum(stats["levels"]) and stats["method"] == "svdag"
+    assert set(stats["timings_s"]) >= {"load", "build"} and stats["peak_rss_mb"] > 0
+
+
+def test_verify_array_input(tmp_path, capsys):
+    np.save(tmp_path / "v.npy", np.array([[0, 0, 0], [3, 2, 1], [15, 15, 15]], np.int32))
+    assert main(["verify", str(tmp_path / "v.npy"), "--resolution", "16"]) == 0
+    assert "verify: exact" in capsys.readouterr().out
+
+
+def test_reference_svo_stats_match(tmp_path, reference):
+    path = need(REFERENCE / "dragon_256.svo")
+    assert main(["verify", str(path), "--quiet", "--stats", str(tmp_path / "s.json")]) == 0
+    stats = json.loads((tmp_path / "s.json").read_text())
+    assert stats["levels"] == reference["dragon"]["256"]["levels"]["svdag"]
+    assert stats["size_bytes"]["svdag32"] == reference["dragon"]["256"]["size_bytes"]["svdag32"]
