@@ -19,11 +19,20 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = ROOT.parent / "shared" / "data" / "meshes"
-FILES = {"bunny": "stanford_bunny_zipper.ply", "dragon": "stanford_dragon_vrip.ply",
-         "armadillo": "stanford_armadillo_86k.obj", "tower": "artist_dragon_tower_holes.obj"}
+FILES = {
+    "bunny": "stanford_bunny_zipper.ply",
+    "dragon": "stanford_dragon_vrip.ply",
+    "armadillo": "stanford_armadillo_86k.obj",
+    "tower": "artist_dragon_tower_holes.obj",
+}
 # Authors' voxelizer and 16-bit SVDAG wall times on this kind of machine (reference README).
-AUTHORS_S = {("bunny", 2048): (5.86, 1.62), ("bunny", 4096): (24.02, 5.73),
-             ("dragon", 2048): (7.42, 1.36), ("bunny", 1024): (1.59, 0.55), ("dragon", 1024): (2.97, 0.49)}
+AUTHORS_S = {
+    ("bunny", 2048): (5.86, 1.62),
+    ("bunny", 4096): (24.02, 5.73),
+    ("dragon", 2048): (7.42, 1.36),
+    ("bunny", 1024): (1.59, 0.55),
+    ("dragon", 1024): (2.97, 0.49),
+}
 
 
 def one_run(scene: str, resolution: int) -> dict:
@@ -37,8 +46,14 @@ def one_run(scene: str, resolution: int) -> dict:
     t2 = time.perf_counter()
     dag = build_svdag(bricks)
     t3 = time.perf_counter()
-    return {"load_s": t1 - t0, "voxelize_s": t2 - t1, "svdag_s": t3 - t2, "num_voxels": bricks.num_voxels,
-            "levels": dag.level_counts(), "peak_rss_mb": peak_rss_mb()}
+    return {
+        "load_s": t1 - t0,
+        "voxelize_s": t2 - t1,
+        "svdag_s": t3 - t2,
+        "num_voxels": bricks.num_voxels,
+        "levels": dag.level_counts(),
+        "peak_rss_mb": peak_rss_mb(),
+    }
 
 
 def main() -> None:
@@ -56,22 +71,40 @@ def main() -> None:
     for res in args.resolutions:
         runs = []
         for _ in range(args.repeats):
-            out = subprocess.run([sys.executable, __file__, "--one", "--scene", args.scene, "--resolutions", str(res)],
-                                 check=True, capture_output=True, text=True).stdout
+            out = subprocess.run(
+                [sys.executable, __file__, "--one", "--scene", args.scene, "--resolutions", str(res)],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
             runs.append(json.loads(out.strip().splitlines()[-1]))
         med = {k: statistics.median(r[k] for r in runs) for k in ("load_s", "voxelize_s", "svdag_s", "peak_rss_mb")}
         authors = AUTHORS_S.get((args.scene, res))
-        entry = {"scene": args.scene, "resolution": res, "runs": runs, "median": med,
-                 "num_voxels": runs[0]["num_voxels"], "levels": runs[0]["levels"]}
+        entry = {
+            "scene": args.scene,
+            "resolution": res,
+            "runs": runs,
+            "median": med,
+            "num_voxels": runs[0]["num_voxels"],
+            "levels": runs[0]["levels"],
+        }
         if authors:
             entry["authors_s"] = {"voxelize": authors[0], "svdag": authors[1]}
             entry["ratio_to_authors"] = (med["voxelize_s"] + med["svdag_s"]) / sum(authors)
         results.append(entry)
         ratio = f"{entry['ratio_to_authors']:.2f}x authors" if authors else ""
-        print(f"{args.scene} {res}³: voxelize {med['voxelize_s']:.2f}s  svdag {med['svdag_s']:.2f}s  "
-              f"peak {med['peak_rss_mb']:.0f} MiB  voxels {entry['num_voxels']:,}  {ratio}", flush=True)
-    payload = {"benchmark": "foundation", "machine": platform.platform(), "python": sys.version.split()[0],
-               "repeats": args.repeats, "results": results}
+        print(
+            f"{args.scene} {res}³: voxelize {med['voxelize_s']:.2f}s  svdag {med['svdag_s']:.2f}s  "
+            f"peak {med['peak_rss_mb']:.0f} MiB  voxels {entry['num_voxels']:,}  {ratio}",
+            flush=True,
+        )
+    payload = {
+        "benchmark": "foundation",
+        "machine": platform.platform(),
+        "python": sys.version.split()[0],
+        "repeats": args.repeats,
+        "results": results,
+    }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(payload, indent=2) + "\n")
     print(f"wrote {args.out}")

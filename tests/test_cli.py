@@ -3,8 +3,8 @@
 import json
 
 import numpy as np
-
 from conftest import REFERENCE, need
+
 from tsvdag import Bricks, build_svdag, read_svo, write_svo
 from tsvdag.cli import main
 
@@ -21,8 +21,17 @@ def test_build_svo_writes_stats_and_rebuilt_file(tmp_path):
     grid = np.random.default_rng(0).random((64, 64, 64)) < 0.05
     bricks = Bricks.from_dense(grid)
     write_svo(build_svdag(bricks), tmp_path / "in.svo")
-    rc = main(["build", str(tmp_path / "in.svo"), "--quiet", "--out", str(tmp_path / "out.svo"),
-               "--stats", str(tmp_path / "s.json")])
+    rc = main(
+        [
+            "build",
+            str(tmp_path / "in.svo"),
+            "--quiet",
+            "--out",
+            str(tmp_path / "out.svo"),
+            "--stats",
+            str(tmp_path / "s.json"),
+        ]
+    )
     assert rc == 0
     stats = json.loads((tmp_path / "s.json").read_text())
     assert "verified" not in stats  # build verifies only when asked

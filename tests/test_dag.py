@@ -82,7 +82,7 @@ def test_random_grids_round_trip(log_res, density, seed):
     for rows in dag.nodes:
         assert len(np.unique(rows, axis=0)) == len(rows)
     svo = svo_level_counts(bricks)
-    assert all(d <= s for d, s in zip(dag.level_counts(), svo))
+    assert all(d <= s for d, s in zip(dag.level_counts(), svo, strict=True))
 
 
 def test_from_voxels_merges_repeats_and_checks_bounds():

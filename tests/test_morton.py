@@ -26,6 +26,11 @@ def test_round_trip(points):
 def test_order_is_lexicographic_in_interleaved_bits():
     p = np.random.default_rng(0).integers(0, 1024, size=(1000, 3))
     codes = morton.encode(p[:, 0], p[:, 1], p[:, 2])
-    slow = [sum(((int(x) >> b & 1) << (3 * b)) | ((int(y) >> b & 1) << (3 * b + 1)) | ((int(z) >> b & 1) << (3 * b + 2))
-                for b in range(10)) for x, y, z in p]
+    slow = [
+        sum(
+            ((int(x) >> b & 1) << (3 * b)) | ((int(y) >> b & 1) << (3 * b + 1)) | ((int(z) >> b & 1) << (3 * b + 2))
+            for b in range(10)
+        )
+        for x, y, z in p
+    ]
     assert codes.tolist() == slow

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import REFERENCE, need
+
 from tsvdag import Bricks, build_svdag, expand, read_svo, write_svo
 from tsvdag.stats import structure_stats
 
@@ -23,7 +23,7 @@ def test_round_trip_keeps_node_order(tmp_path):
     back = read_svo(tmp_path / "a.svo")
     assert back.resolution == 32
     assert np.array_equal(back.leaves, shuffled.leaves)
-    assert all(np.array_equal(a, b) for a, b in zip(back.nodes, shuffled.nodes))
+    assert all(np.array_equal(a, b) for a, b in zip(back.nodes, shuffled.nodes, strict=True))
     assert np.array_equal(expand(back).to_dense(), grid)
 
 

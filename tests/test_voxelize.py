@@ -28,8 +28,12 @@ def test_scene_formats_are_flattened_with_transforms(tmp_path):
     scene.add_geometry(ball, transform=trimesh.transformations.rotation_matrix(0.3, (0, 0, 1)))
     scene.export(tmp_path / "scene.glb")
     v, f = load_mesh(tmp_path / "scene.glb")
-    flat = trimesh.util.concatenate([box.copy().apply_translation((2, 0, 0)),
-                                     ball.copy().apply_transform(trimesh.transformations.rotation_matrix(0.3, (0, 0, 1)))])
+    flat = trimesh.util.concatenate(
+        [
+            box.copy().apply_translation((2, 0, 0)),
+            ball.copy().apply_transform(trimesh.transformations.rotation_matrix(0.3, (0, 0, 1))),
+        ]
+    )
     ours = voxelize_mesh(v, f, 64)
     expected = voxelize_mesh(np.asarray(flat.vertices, np.float32), np.asarray(flat.faces), 64)
     assert len(_voxel_set(ours) ^ _voxel_set(expected)) <= 0.001 * expected.num_voxels

@@ -39,7 +39,7 @@ ONE_FACE = np.array([[0, 1, 2]])
 # ----------------------------------------------------------------------------------------------
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _voxel_corners(resolution: int) -> np.ndarray:
     """Lower corners of all voxels, float64 (R³, 3), in C order of a [x, y, z] grid."""
     corners = np.indices((resolution,) * 3).reshape(3, -1).T.astype(np.float64)
@@ -292,9 +292,7 @@ def test_tiny_triangle_strictly_inside_a_voxel_marks_exactly_that_voxel(resoluti
 
 def test_degenerate_triangles_contribute_nothing():
     """Zero-area triangles (collinear or repeated vertices) are skipped, as documented; others are kept."""
-    vertices = np.array(
-        [[1, 1, 1], [6, 2, 3], [2, 6, 5], [0, 0, 0], [2, 2, 2], [7, 7, 7], [3, 5, 1]], np.float32
-    )
+    vertices = np.array([[1, 1, 1], [6, 2, 3], [2, 6, 5], [0, 0, 0], [2, 2, 2], [7, 7, 7], [3, 5, 1]], np.float32)
     good = np.array([[0, 1, 2]])
     degenerate = np.array([[3, 4, 5], [6, 6, 1], [2, 2, 2]])  # collinear; repeated vertex; a point
     for separability in (6, 26):
@@ -351,7 +349,9 @@ def test_fixed_inside_triangle_both_modes_non_empty():
 _coord8 = st.floats(-2.0, 10.0, width=32, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=40, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much])
+@settings(
+    max_examples=40, deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much]
+)
 @given(st.lists(_coord8, min_size=9, max_size=9))
 def test_hypothesis_triangles_match_sat_oracle(coords):
     """Hypothesis-chosen float32 triangles on an 8³ grid (often hitting integer and boundary values).

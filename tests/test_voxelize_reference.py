@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import MESH_FILES, REFERENCE, need, shared_mesh
+
 from tsvdag import build_svdag, expand, read_svo, verify, voxelize_mesh
 
 MESH_OF = {"bunny": "bunny", "dragon": "dragon"}
@@ -15,7 +15,9 @@ def _symmetric_difference(a, b) -> int:
     return len(np.setxor1d(ka, kb))
 
 
-@pytest.mark.parametrize("scene,res", [("bunny", 256), ("bunny", 512), ("bunny", 1024), ("dragon", 256), ("dragon", 512), ("dragon", 1024)])
+@pytest.mark.parametrize(
+    "scene,res", [("bunny", 256), ("bunny", 512), ("bunny", 1024), ("dragon", 256), ("dragon", 512), ("dragon", 1024)]
+)
 def test_matches_authors_voxelizer(scene, res):
     ref = expand(read_svo(need(REFERENCE / f"{scene}_{res}.svo")))
     v, f = shared_mesh(MESH_OF[scene])

@@ -28,9 +28,7 @@ def check_resolution(resolution: int) -> int:
     if r != resolution or r <= 0 or r & (r - 1):
         raise TsvdagInputError(f"resolution must be a power of two, got {resolution!r}")
     if not MIN_RESOLUTION <= r <= MAX_RESOLUTION:
-        raise TsvdagInputError(
-            f"resolution {r} is out of range: it must lie in [{MIN_RESOLUTION}, {MAX_RESOLUTION}]"
-        )
+        raise TsvdagInputError(f"resolution {r} is out of range: it must lie in [{MIN_RESOLUTION}, {MAX_RESOLUTION}]")
     return r
 
 
@@ -72,7 +70,7 @@ class Bricks:
             out.append((origin + morton.LEAF_OFFSETS[bit]).astype(np.int32))
         return np.concatenate(out) if out else np.zeros((0, 3), np.int32)
 
-    def equals(self, other: "Bricks") -> bool:
+    def equals(self, other: Bricks) -> bool:
         """Exact equality of the two voxel sets (and resolutions)."""
         return (
             self.resolution == other.resolution
@@ -81,11 +79,11 @@ class Bricks:
         )
 
     @staticmethod
-    def empty(resolution: int) -> "Bricks":
+    def empty(resolution: int) -> Bricks:
         return Bricks(check_resolution(resolution), np.zeros(0, np.uint64), np.zeros(0, np.uint64))
 
     @staticmethod
-    def from_keys_and_bits(resolution: int, brick_keys: np.ndarray, bit_masks: np.ndarray) -> "Bricks":
+    def from_keys_and_bits(resolution: int, brick_keys: np.ndarray, bit_masks: np.ndarray) -> Bricks:
         """Merge unsorted, possibly repeated (brick key, mask) pairs by OR-ing their masks."""
         brick_keys = np.asarray(brick_keys, dtype=np.uint64)
         bit_masks = np.asarray(bit_masks, dtype=np.uint64)
@@ -100,7 +98,7 @@ class Bricks:
         return Bricks(resolution, k[starts][keep], merged[keep])
 
     @staticmethod
-    def from_voxels(voxels: np.ndarray, resolution: int) -> "Bricks":
+    def from_voxels(voxels: np.ndarray, resolution: int) -> Bricks:
         """Bricks of integer voxel coordinates, int (N, 3) as (x, y, z); repeats are fine.
 
         Raises TsvdagInputError if the array has the wrong shape or dtype, or a coordinate lies
@@ -124,7 +122,7 @@ class Bricks:
         return Bricks.from_voxels_unchecked(v, resolution)
 
     @staticmethod
-    def from_voxels_unchecked(voxels: np.ndarray, resolution: int) -> "Bricks":
+    def from_voxels_unchecked(voxels: np.ndarray, resolution: int) -> Bricks:
         """:meth:`from_voxels` for int64 (N, 3) coordinates already known to lie in the grid."""
         x, y, z = voxels[:, 0], voxels[:, 1], voxels[:, 2]
         keys = morton.encode(x >> 2, y >> 2, z >> 2)
@@ -132,7 +130,7 @@ class Bricks:
         return Bricks.from_keys_and_bits(resolution, keys, bits)
 
     @staticmethod
-    def from_dense(grid: np.ndarray) -> "Bricks":
+    def from_dense(grid: np.ndarray) -> Bricks:
         """Bricks of a dense boolean grid indexed ``grid[x, y, z]`` (for tests and small scenes)."""
         grid = np.asarray(grid, dtype=bool)
         if grid.ndim != 3 or len(set(grid.shape)) != 1:

@@ -21,8 +21,16 @@ METHODS = ("svdag",)
 
 def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
     p.add_argument("input", help="mesh file, scene:NAME, .svo file, or .npy/.npz voxel coordinates (N, 3)")
-    p.add_argument("--resolution", type=int, help="grid resolution (power of two, 4..65536); required for meshes and arrays")
-    p.add_argument("--voxelization", type=int, choices=(6, 26), default=6, help="6-separating (default) or 26-separating (conservative)")
+    p.add_argument(
+        "--resolution", type=int, help="grid resolution (power of two, 4..65536); required for meshes and arrays"
+    )
+    p.add_argument(
+        "--voxelization",
+        type=int,
+        choices=(6, 26),
+        default=6,
+        help="6-separating (default) or 26-separating (conservative)",
+    )
     if method:
         p.add_argument("--method", choices=METHODS, default="svdag", help="DAG construction method")
     p.add_argument("--quiet", action="store_true", help="no progress bars or tables")

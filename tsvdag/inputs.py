@@ -6,9 +6,9 @@ Inputs: a mesh file (anything trimesh reads), a bundled scene ``scene:NAME``, th
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 
@@ -30,7 +30,7 @@ class LoadedInput:
 
     bricks: Bricks
     kind: str
-    dag: Optional[SVDAG] = None
+    dag: SVDAG | None = None
     timings_s: dict = field(default_factory=dict)
 
 
@@ -38,22 +38,22 @@ def load_voxel_array(path: str | Path) -> np.ndarray:
     """Integer voxel coordinates (N, 3) from ``.npy`` or ``.npz`` (key ``voxels`` or the only array)."""
     path = Path(path)
     try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as e:
-        raise TsvdagInputError(f"{path}: cannot read voxel array: {e}") from None
-    if isinstance(data, np.lib.npyio.NpzFile):
-        with data:
+        with open(path, "rb") as fh:  # our handle, so a corrupt zip cannot leak it
+            data = np.load(fh, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                return data
             names = data.files
             if "voxels" in names:
                 return data["voxels"]
             if len(names) == 1:
                 return data[names[0]]
-            raise TsvdagInputError(f"{path}: .npz must hold an array 'voxels' (found {', '.join(names) or 'none'})")
-    return data
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+        raise TsvdagInputError(f"{path}: cannot read voxel array: {e}") from None
+    raise TsvdagInputError(f"{path}: .npz must hold an array 'voxels' (found {', '.join(names) or 'none'})")
 
 
 def load_input(
-    source: str | Path, resolution: Optional[int] = None, separability: int = 6, progress: bool = False
+    source: str | Path, resolution: int | None = None, separability: int = 6, progress: bool = False
 ) -> LoadedInput:
     """Voxel set of ``source``; ``resolution`` is required for meshes and arrays."""
     import time
@@ -71,7 +71,7 @@ def load_input(
             raise TsvdagInputError(f"{text}: --resolution is required for mesh input")
         resolution = check_resolution(resolution)
         if text.startswith(SCENE_PREFIX):
-            vertices, faces = make_scene(text[len(SCENE_PREFIX):])
+            vertices, faces = make_scene(text[len(SCENE_PREFIX) :])
             kind = "scene"
         else:
             vertices, faces = load_mesh(text)

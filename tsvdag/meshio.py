@@ -30,8 +30,9 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as e:  # trimesh raises many types for unreadable files
-        kind = "unknown mesh format" if "not supported" in str(e) else "cannot read mesh"
-        raise TsvdagInputError(f"{path}: {kind}: {e}") from None
+        if "not supported" in str(e):
+            raise TsvdagInputError(f"{path}: unknown mesh format: {e}") from None
+        raise TsvdagInputError(f"{path}: cannot read mesh ({type(e).__name__}: {e})") from None
     faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
     return check_mesh(vertices, faces, str(path))
@@ -47,12 +48,16 @@ def check_mesh(vertices: np.ndarray, faces: np.ndarray, name: str = "mesh") -> t
         raise TsvdagInputError(f"{name}: faces must have shape (F, 3), got {faces.shape}")
     if faces.shape[0] == 0 or vertices.shape[0] == 0:
         raise TsvdagInputError(f"{name}: empty mesh (no triangles)")
-    if not np.all(np.isfinite(vertices)):
-        raise TsvdagInputError(f"{name}: mesh has NaN or infinite vertex coordinates")
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = vertices.astype(np.float32)
+        extent = v.max(axis=0) - v.min(axis=0)
+    if not np.all(np.isfinite(v)):
+        raise TsvdagInputError(f"{name}: mesh has NaN or infinite vertex coordinates (in float32)")
+    if not np.all(np.isfinite(extent)):
+        raise TsvdagInputError(f"{name}: mesh extent overflows float32 ({v.min():.3g} .. {v.max():.3g})")
     if faces.min() < 0 or faces.max() >= vertices.shape[0]:
         raise TsvdagInputError(f"{name}: face index out of range (mesh has {vertices.shape[0]} vertices)")
-    v = vertices.astype(np.float32)
-    if np.all(v.max(axis=0) - v.min(axis=0) == 0):
+    if np.all(extent == 0):
         raise TsvdagInputError(f"{name}: degenerate mesh: all vertices coincide")
     tri = vertices[faces].astype(np.float64)
     if not np.any(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])):

@@ -103,12 +103,11 @@ def read_svo(path: str | Path) -> SVDAG:
         if bad.any():
             i, k = np.argwhere(bad)[0]
             raise TsvdagInputError(
-                f"{path}: corrupt .svo file: level {level} node {i} child {k} points to item "
-                f"{rows[i, k]} of {below}"
+                f"{path}: corrupt .svo file: level {level} node {i} child {k} points to item {rows[i, k]} of {below}"
             )
         nodes.append(np.where(rows == _EMPTY_U32, EMPTY, rows.astype(np.int64)).astype(np.int32))
         below = rows.shape[0]
-    expected_top = (nodes[-1].shape[0] if nodes else num_leaves)
+    expected_top = nodes[-1].shape[0] if nodes else num_leaves
     if expected_top != 1:
         raise TsvdagInputError(f"{path}: corrupt .svo file: root level holds {expected_top} items (expected 1)")
     return SVDAG(resolution, leaves, tuple(nodes))

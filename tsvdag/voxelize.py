@@ -25,9 +25,9 @@ whole box. Work is chunked so memory is bounded by the chunk and the output bric
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -120,8 +120,8 @@ def _triangle_tables(v: np.ndarray, conservative: bool) -> _Triangles:
         d1 = base + half_n
         d2 = base - half_n
     table = np.empty((v.shape[0], TABLE_WIDTH), _F)
-    table[:, _NRM:_NRM + 3], table[:, _D1], table[:, _D2] = n, d1, d2
-    table[:, _HAS_PLANE:_HAS_PLANE + 3] = abs_n > 0
+    table[:, _NRM : _NRM + 3], table[:, _D1], table[:, _D2] = n, d1, d2
+    table[:, _HAS_PLANE : _HAS_PLANE + 3] = abs_n > 0
     for axis, (a1, a2) in enumerate(OTHER_AXES):
         sign = np.where(n[:, axis] >= 0, _ONE, -_ONE)[:, None]
         n0 = -e[:, :, a2] * sign  # (T, 3 edges)
@@ -304,7 +304,9 @@ def _column_batches(tri: _Triangles, axis: int, size: int) -> Iterator[tuple[np.
 def _progress(enabled: bool, total: float):
     from tqdm import tqdm
 
-    return tqdm(total=total, disable=not enabled, desc="voxelize", unit="tri", unit_scale=True, leave=False)
+    return tqdm(
+        total=total, disable=None if enabled else True, desc="voxelize", unit="tri", unit_scale=True, leave=False
+    )
 
 
 def voxelize_mesh(
