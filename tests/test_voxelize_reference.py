@@ -16,7 +16,17 @@ def _symmetric_difference(a, b) -> int:
 
 
 @pytest.mark.parametrize(
-    "scene,res", [("bunny", 256), ("bunny", 512), ("bunny", 1024), ("dragon", 256), ("dragon", 512), ("dragon", 1024)]
+    "scene,res",
+    [
+        ("bunny", 256),
+        ("bunny", 512),
+        ("bunny", 1024),
+        ("dragon", 256),
+        ("dragon", 512),
+        ("dragon", 1024),
+        ("bunny", 2048),
+        ("dragon", 2048),
+    ],
 )
 def test_matches_authors_voxelizer(scene, res):
     ref = expand(read_svo(need(REFERENCE / f"{scene}_{res}.svo")))
@@ -24,6 +34,7 @@ def test_matches_authors_voxelizer(scene, res):
     ours = voxelize_mesh(v, f, res)
     diff = _symmetric_difference(ours.to_voxels(), ref.to_voxels())
     assert diff <= 1e-4 * ref.num_voxels, f"{diff} voxels differ of {ref.num_voxels}"
+    assert diff == 0, f"not bit-exact: {diff} voxels differ"  # stronger than required, and true
 
 
 @pytest.mark.parametrize("name", sorted(MESH_FILES))

@@ -39,6 +39,7 @@ _F = np.float32
 _HALF = _F(0.5)
 _ONE = _F(1.0)
 _ZERO = _F(0.0)
+_EPS = _F(1e-6)  # the authors' loop-bound epsilon
 OTHER_AXES = ((1, 2), (2, 0), (0, 1))  # the two axes spanning the plane orthogonal to each axis
 CHUNK_COLUMNS = 1 << 20  # bounding-box columns processed at once (memory ~ 100 B each)
 
@@ -163,14 +164,17 @@ def _passes_plane(table: np.ndarray, t: np.ndarray, p: np.ndarray) -> np.ndarray
 
 
 def _box_range(lo: np.ndarray, hi: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Integer voxel range [first, last] per axis that passes the box-overlap tests, clipped.
+    """Integer voxel range [first, last] per axis that the authors test and that passes, clipped.
 
-    The authors' test rejects voxel q when q + 1 < lo or q > hi (float32, exact for integer
-    q < 2^24), so exactly q in [ceil(lo) - 1, floor(hi)] passes.
+    Their box-overlap test rejects voxel q when q + 1 < lo or q > hi (float32, exact for integer
+    q < 2^24), so q in [ceil(lo) - 1, floor(hi)] passes. But they only loop over
+    [floor(lo - 1e-6), ceil(hi + 1e-6)) in float32, and where lo or hi is an integer too large
+    for 1e-6 to move it, that loop leaves out the voxel that merely touches the box. Both
+    bounds apply.
     """
-    first = np.maximum(np.ceil(lo).astype(np.int64) - 1, 0)
-    last = np.minimum(np.floor(hi).astype(np.int64), size - 1)
-    return first, last
+    first = np.maximum(np.ceil(lo).astype(np.int64) - 1, np.floor(lo - _EPS).astype(np.int64))
+    last = np.minimum(np.floor(hi).astype(np.int64), np.ceil(hi + _EPS).astype(np.int64) - 1)
+    return np.maximum(first, 0), np.minimum(last, size - 1)
 
 
 def _columns(tri: _Triangles, t: np.ndarray, axis: int, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
