@@ -92,7 +92,8 @@ def test_degenerate_triangles_are_skipped():
 def test_authors_loop_bound_drops_touching_voxel_at_large_integer_bounds():
     """The authors loop to ceil(hi + 1e-6) in float32; for an integer hi >= 32 the epsilon is
     lost, so the voxel that only touches the triangle's box face x = hi is not set (at hi = 8 it
-    is). Coordinates are tile-local: tiles are 128 wide at 256³. This is what makes the dragon agree voxel for voxel with their files."""
+    is). Coordinates are tile-local: tiles are 128 wide at 256³. This is what makes the dragon
+    agree voxel for voxel with their files."""
     for hi, expect_touching in ((40.0, False), (8.0, True)):
         tri = np.array([[hi - 3, 1.5, 1.5], [hi, 1.5, 3.5], [hi - 3, 3.5, 1.5]], np.float32)  # x = hi on one vertex
         b = voxelize_triangles(tri, np.array([[0, 1, 2]]), 256, separability=26)  # tiles of 128
