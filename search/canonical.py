@@ -1,0 +1,181 @@
+"""Canonical forms of a whole DAG level under a transform group (paper §3.3–§3.4, §4.1).
+
+Notation (DESIGN §3): a pointer (c, T) denotes the subtree T(c) of canonical item c. Two
+pointers (c, T1), (c, T2) are the same geometry iff T1 ∈ T2·Stab(c), so each pointer transform
+is reduced to a fixed representative of its left coset T·Stab(c) (the smallest element index
+in it). Applying g ∈ G to a node moves the child in slot i to slot g(i) with transform g∘T_i.
+The canonical form of a node is the lexicographically smallest of its |G| images; two nodes
+are equivalent iff their canonical forms are equal, so the node count of a level is the number
+of G-orbits of its subtrees, independent of which member is kept.
+
+Cost: one batched kernel over (nodes × |G| × 8 slots) per level, run by JAX on fixed-size
+chunks (padded, so compiled code is reused across levels and scenes); the irregular parts
+(unique rows, stabilizer bookkeeping) stay in numpy on the host. Memory is bounded by the
+chunk: CHUNK × |G| × 8 int32 per array.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+CHUNK_ELEMENTS = 1 << 22  # nodes × |G| per kernel call
+_INT_MAX = np.iinfo(np.int32).max
+
+
+@dataclass(frozen=True)
+class LevelCanon:
+    """Result of canonicalising the items of one level.
+
+    item: int32 (n,) canonical item of each input item; transform: int32 (n,) group element
+    index T with input = T(canonical); canon: (m, w) the canonical forms (uint64 (m, 1) leaf
+    masks, or int32 (m, 16) interleaved (child item, child transform) pairs of nodes);
+    stab_id: int32 (m,) stabilizer class of each canonical item; stabs: bool (s, |G|) the
+    distinct stabilizers; first: int64 (m,) an input item of each canonical item.
+    """
+
+    item: np.ndarray
+    canon: np.ndarray
+    transform: np.ndarray
+    stab_id: np.ndarray
+    stabs: np.ndarray
+    first: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.stab_id.shape[0])
+
+
+def coset_representatives(group, stabs: np.ndarray) -> np.ndarray:
+    """rep[s, T] = smallest element index of the coset T·H_s, int32 (s, |G|).
+
+    stabs: bool (s, |G|) subgroup masks. Uses the group's composition table.
+    """
+    table = group.table
+    order = group.order
+    out = np.empty((stabs.shape[0], order), np.int32)
+    for s, mask in enumerate(stabs):  # few distinct stabilizers (at most the subgroups of G)
+        out[s] = np.where(mask[None, :], table, order).min(axis=1)
+    return out
+
+
+def _stabilizers(group, alive: np.ndarray, g_star: np.ndarray) -> np.ndarray:
+    """Stab(K) from the set A = {g : g(x) = K} of an item x with K = g*(x): h ∈ Stab(K) iff
+    h∘g* ∈ A. alive: bool (m, |G|); g_star: int (m,). Returns bool (m, |G|)."""
+    index = group.table[:, g_star].T  # [b, h] = h∘g*_b
+    return np.take_along_axis(alive, index, axis=1)
+
+
+def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray) -> LevelCanon:
+    """Number canonical forms (rows of any dtype) and collect their stabilizers."""
+    rows = np.ascontiguousarray(canon_rows)
+    packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first, item = np.unique(packed, return_index=True, return_inverse=True)
+    stab = _stabilizers(group, alive[first], g_star[first])
+    bits = np.packbits(stab, axis=1)
+    _, stab_first, stab_id = np.unique(
+        bits.view(np.dtype((np.void, bits.shape[1]))).ravel(), return_index=True, return_inverse=True
+    )
+    return LevelCanon(
+        item=item.astype(np.int32).ravel(),
+        canon=rows[first],
+        transform=group.inverse[g_star].astype(np.int32),
+        stab_id=stab_id.astype(np.int32).ravel(),
+        stabs=stab[stab_first],
+        first=first.astype(np.int64),
+    )
+
+
+def canonicalise_leaves(group, leaves: np.ndarray) -> LevelCanon:
+    """Canonical forms of 4³ leaves (uint64 (n,)): the smallest of their |G| images."""
+    images = group.leaf_images(leaves)  # (n, |G|) uint64
+    g_star = images.argmin(axis=1)
+    best = images[np.arange(images.shape[0]), g_star]
+    alive = images == best[:, None]
+    return _finish(group, best[:, None], g_star, alive)
+
+
+@jax.jit
+def _canonical_chunk(cid, t, stab, inv_perms, compose, reps):
+    """Lexicographically smallest image of each node under every group element.
+
+    cid, t, stab: int32 (B, 8) child canonical item (-1 = empty), transform index, stabilizer
+    class. inv_perms: int32 (G, 8), slot j of image g takes the child of slot inv_perms[g, j].
+    compose: int32 (G, G). reps: int32 (S, G) coset representatives.
+    Returns the canonical (item, transform) rows int32 (B, 8) each, g* int32 (B,), and the
+    elements reaching the minimum, bool (B, G).
+    """
+    order = compose.shape[0]
+    g = jnp.arange(order, dtype=jnp.int32)[None, :, None]
+    composed = compose[g, t[:, None, :]]  # (B, G, 8): g∘T_i
+    rep = reps[stab[:, None, :], composed]
+    empty = cid[:, None, :] < 0
+    rep = jnp.where(empty, 0, rep)
+    cid_b = jnp.broadcast_to(cid[:, None, :], rep.shape)
+    src = jnp.broadcast_to(inv_perms[None], rep.shape)
+    img_c = jnp.take_along_axis(cid_b, src, axis=2)
+    img_t = jnp.take_along_axis(rep, src, axis=2)
+    alive = jnp.ones(rep.shape[:2], bool)
+    for j in range(8):
+        for key in (img_c[:, :, j], img_t[:, :, j]):
+            m = jnp.min(jnp.where(alive, key, _INT_MAX), axis=1, keepdims=True)
+            alive &= key == m
+    g_star = jnp.argmax(alive, axis=1).astype(jnp.int32)
+    pick = g_star[:, None, None]
+    canon_c = jnp.take_along_axis(img_c, pick, axis=1)[:, 0]
+    canon_t = jnp.take_along_axis(img_t, pick, axis=1)[:, 0]
+    return canon_c, canon_t, g_star, alive
+
+
+def _bucket(n: int) -> int:
+    return max(64, 1 << max(n - 1, 0).bit_length())
+
+
+def _chunk_size(n: int, order: int) -> int:
+    """Rows per kernel call: one of three sizes per group, so at most three compilations."""
+    full = max(1, CHUNK_ELEMENTS // order)
+    full = 1 << (full.bit_length() - 1)
+    for size in (max(1, full >> 8), max(1, full >> 4)):
+        if n <= size:
+            return size
+    return full
+
+
+def canonicalise_nodes(group, child_item: np.ndarray, child_transform: np.ndarray, child_stab: np.ndarray,
+                       reps: np.ndarray) -> LevelCanon:
+    """Canonical forms of inner nodes whose children are already canonical pointers.
+
+    child_item: int32 (n, 8) canonical child item or -1; child_transform: int32 (n, 8) element
+    index; child_stab: int32 (n, 8) stabilizer class of the child item (any value if empty);
+    reps: int32 (S, |G|) coset representatives of the child level's stabilizers.
+    """
+    n = child_item.shape[0]
+    order = group.order
+    inv_perms = np.argsort(group.perms, axis=1).astype(np.int32)
+    compose = jnp.asarray(group.table, dtype=jnp.int32)
+    reps_j = jnp.asarray(_pad_rows(reps, _bucket(reps.shape[0])))
+    chunk = _chunk_size(n, order)
+    rows = np.empty((n, 16), np.int32)
+    g_star = np.empty(n, np.int32)
+    alive = np.empty((n, order), bool)
+    for start in range(0, n, chunk):
+        stop = min(start + chunk, n)
+        args = [_pad_rows(a[start:stop], chunk) for a in (child_item, child_transform, child_stab)]
+        args[0][stop - start:] = -1
+        c, t, gs, al = _canonical_chunk(*args, inv_perms, compose, reps_j)
+        k = stop - start
+        rows[start:stop, 0::2] = np.asarray(c)[:k]
+        rows[start:stop, 1::2] = np.asarray(t)[:k]
+        g_star[start:stop] = np.asarray(gs)[:k]
+        alive[start:stop] = np.asarray(al)[:k]
+    return _finish(group, rows, g_star, alive)
+
+
+def _pad_rows(a: np.ndarray, rows: int) -> np.ndarray:
+    out = np.zeros((rows,) + a.shape[1:], np.int32)
+    out[: a.shape[0]] = a
+    return out

@@ -1,0 +1,101 @@
+"""Transform-aware DAGs: subtrees merged when equal under a group of octant permutations (§3).
+
+A :class:`TransformDAG` stores per level the canonical items only. Every child pointer is a
+pair (item, transform): the child subtree equals ``transform(item)``, with ``transform`` the
+index of an element of the group (``group.perms[transform]`` maps slot i to slot π[i], applied
+recursively at every level and inside the 2³ bytes of the leaves, DESIGN §2). The root is the
+single item of the top level seen through ``root_transform``.
+
+Construction (:func:`build_transform_dag`) is bottom-up over the levels of the plain SVDAG:
+canonicalise the leaves, rewrite each level-3 node's children as canonical pointers,
+canonicalise those nodes, and so on (:mod:`search.canonical`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tsvdag.bricks import Bricks
+from tsvdag.dag import EMPTY, SVDAG, build_svdag
+
+
+@dataclass(frozen=True)
+class TransformDAG:
+    """A DAG whose pointers carry group transforms.
+
+    Attributes:
+        resolution: grid size R = 2^N.
+        group: the :class:`groups.PermutationGroup` the transforms index into.
+        leaves: uint64 (n_2,) canonical leaf masks.
+        child_item: tuple over levels 3..N of int32 (n_L, 8) child item indices (EMPTY = -1).
+        child_transform: tuple over levels 3..N of int32 (n_L, 8) group element indices.
+        root_transform: element index of the root pointer.
+        stabilizers: tuple over levels 2..N of bool (n_L, |G|) invariance masks of each item.
+    """
+
+    resolution: int
+    group: object
+    leaves: np.ndarray
+    child_item: tuple[np.ndarray, ...]
+    child_transform: tuple[np.ndarray, ...]
+    root_transform: int
+    stabilizers: tuple[np.ndarray, ...]
+
+    def level_counts(self) -> list[int]:
+        """Items per level, index 0 = level 2, last = root level."""
+        return [int(self.leaves.shape[0])] + [int(c.shape[0]) for c in self.child_item]
+
+    def invariance_counts(self) -> list[np.ndarray]:
+        """Per level, how many items are invariant under each group element: int64 (|G|,)."""
+        return [s.sum(axis=0, dtype=np.int64) for s in self.stabilizers]
+
+
+def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
+    """Transform-aware DAG of a voxel set (or of an SVDAG) under ``group``."""
+    from search.canonical import canonicalise_leaves, canonicalise_nodes, coset_representatives
+
+    svdag = build_svdag(source) if isinstance(source, Bricks) else source
+    canon = canonicalise_leaves(group, svdag.leaves)
+    leaves = canon.canon[:, 0]
+    stabilizers = [canon.stabs[canon.stab_id]]
+    items, transforms = [], []
+    for rows in svdag.nodes:
+        reps = coset_representatives(group, canon.stabs)
+        empty = rows == EMPTY
+        safe = np.where(empty, 0, rows)
+        c_item = np.where(empty, EMPTY, canon.item[safe]).astype(np.int32)
+        c_stab = np.where(empty, 0, canon.stab_id[np.maximum(c_item, 0)]).astype(np.int32)
+        c_t = np.where(empty, 0, reps[c_stab, canon.transform[safe]]).astype(np.int32)
+        canon = canonicalise_nodes(group, c_item, c_t, c_stab, reps)
+        items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
+        transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
+        stabilizers.append(canon.stabs[canon.stab_id])
+    root_transform = int(canon.transform[0])
+    return TransformDAG(
+        svdag.resolution, group, leaves, tuple(items), tuple(transforms), root_transform, tuple(stabilizers)
+    )
+
+
+def expand_transform_dag(dag: TransformDAG) -> Bricks:
+    """Decode to the voxel set: expand every pointer top-down, composing transforms."""
+    from search.transform_ops import transform_leaves
+
+    group = dag.group
+    keys = np.zeros(1, np.uint64)
+    items = np.zeros(1, np.int64)
+    acc = np.array([dag.root_transform], np.int64)
+    for c_item, c_t in zip(reversed(dag.child_item), reversed(dag.child_transform), strict=True):
+        child = c_item[items]  # (k, 8) in stored slot order
+        parent, slot = np.nonzero(child != EMPTY)
+        a = acc[parent]
+        world_slot = group.perms[a, slot].astype(np.uint64)
+        keys = (keys[parent] << np.uint64(3)) | world_slot
+        acc = group.compose(a, c_t[items][parent, slot]).astype(np.int64)
+        items = child[parent, slot].astype(np.int64)
+    masks = transform_leaves(group, dag.leaves[items], acc) if dag.leaves.shape[0] else np.zeros(0, np.uint64)
+    order = np.argsort(keys, kind="stable")
+    keys, masks = keys[order], masks[order]
+    keep = masks != 0
+    return Bricks(dag.resolution, keys[keep], masks[keep])
