@@ -1,7 +1,34 @@
-"""Permutation groups over the 8 octants (S, A, S+A, all 8!, researcher-defined subsets).
+"""Permutation groups over the 8 octants (S, A, S+A, rotations, all 8!, researcher-defined subsets).
 
-Planned (issue: transform groups and vectorised search, paper §3.3–§4.1): closure and inverse
-checks, composition tables, cube transform ids ``sym | perm<<3``, Lehmer ranks for 8!.
+Conventions (DESIGN §2): octant i = ``x | y<<1 | z<<2``; an element π moves the child in slot i
+to slot π[i]; ``a∘b`` applies b first. Cube transform id = ``sym | perm_id<<3``; any other
+permutation is numbered by its Lehmer rank. Elements of a :class:`PermutationGroup` are referred
+to by row index (row 0 = identity); ``perms``, ``table``/``compose``, ``inverse``,
+``byte_images`` and ``leaf_images`` are the constant tables the search lifts into JAX.
 """
 
-__all__: list[str] = []
+from groups._cube import CUBE_PERMS, SQUARE_PERMS, cube_determinant, cube_id, cube_perm, square_id, square_perm
+from groups._errors import GroupError
+from groups._group import PermutationGroup
+from groups._named import GROUP_NAMES, named_group, parse_elements
+from groups._perm import compose_perms, invert_perms, is_permutation, lehmer_rank, lehmer_unrank
+
+__all__ = [
+    "CUBE_PERMS",
+    "GROUP_NAMES",
+    "SQUARE_PERMS",
+    "GroupError",
+    "PermutationGroup",
+    "compose_perms",
+    "cube_determinant",
+    "cube_id",
+    "cube_perm",
+    "invert_perms",
+    "is_permutation",
+    "lehmer_rank",
+    "lehmer_unrank",
+    "named_group",
+    "parse_elements",
+    "square_id",
+    "square_perm",
+]

@@ -38,7 +38,7 @@ def test_build_svo_writes_stats_and_rebuilt_file(tmp_path):
     assert stats["num_voxels"] == int(grid.sum())
     assert stats["levels"] == read_svo(tmp_path / "out.svo").level_counts()
     assert stats["total_items"] == sum(stats["levels"]) and stats["method"] == "svdag"
-    assert set(stats["timings_s"]) >= {"load", "build"} and stats["peak_rss_mb"] > 0
+    assert set(stats["timings_s"]) >= {"load", "svdag"} and stats["peak_rss_mb"] > 0
 
 
 def test_verify_array_input(tmp_path, capsys):

@@ -16,7 +16,7 @@ import numpy as np
 
 from tsvdag.errors import TsvdagInputError
 
-METHODS = ("svdag",)
+from tsvdag.methods import METHODS
 
 
 def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
@@ -32,7 +32,10 @@ def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
         help="6-separating (default) or 26-separating (conservative)",
     )
     if method:
-        p.add_argument("--method", choices=METHODS, default="svdag", help="DAG construction method")
+        p.add_argument("--method", choices=METHODS, default="svdag",
+                       help="DAG construction method (default svdag); 'group' with --group-*")
+        p.add_argument("--group-generators", help='custom group by generators "G1;G2;...": cube ids 0..47 or p0,...,p7')
+        p.add_argument("--group-elements", help='custom group by all its elements "E1;E2;..." (checked to be a group)')
     p.add_argument("--quiet", action="store_true", help="no progress bars or tables")
 
 
@@ -65,15 +68,27 @@ def _parser() -> argparse.ArgumentParser:
 def _build(args, check: bool) -> tuple[dict, bool]:
     from tsvdag.dag import build_svdag
     from tsvdag.inputs import load_input
-    from tsvdag.stats import peak_rss_mb, structure_stats
-    from tsvdag.verify import verify
+    from tsvdag.methods import build_dag, decode, make_group
+    from tsvdag.stats import method_stats, peak_rss_mb, structure_stats
 
+    method = getattr(args, "method", "svdag")
+    custom = getattr(args, "group_generators", None) or getattr(args, "group_elements", None)
+    if custom and method not in ("svdag", "group"):
+        raise TsvdagInputError(f"--group-* defines its own group: drop --method {method}")
+    group = make_group(args.group_generators, args.group_elements) if custom or method == "group" else None
     loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
     timings = dict(loaded.timings_s)
     t0 = time.perf_counter()
-    dag = build_svdag(loaded.bricks)
-    timings["build"] = time.perf_counter() - t0
-    stats = structure_stats(loaded.bricks, dag, getattr(args, "method", "svdag"))
+    svdag = build_svdag(loaded.bricks)
+    timings["svdag"] = time.perf_counter() - t0
+    structure = svdag
+    if method != "svdag" or group is not None:
+        t0 = time.perf_counter()
+        # The node order of an .svo file is kept: the original SSVDAG depends on it.
+        structure = build_dag(loaded.dag if loaded.dag is not None else svdag, method, group)
+        timings["build"] = time.perf_counter() - t0
+    stats = structure_stats(loaded.bricks, svdag, "group" if group is not None else method)
+    stats.update(method_stats(structure))
     stats["input"] = str(args.input)
     stats["input_kind"] = loaded.kind
     if loaded.kind in ("mesh", "scene"):
@@ -81,7 +96,7 @@ def _build(args, check: bool) -> tuple[dict, bool]:
     ok = True
     if check:
         t0 = time.perf_counter()
-        ok = verify(dag, loaded.bricks)
+        ok = decode(structure).equals(loaded.bricks)
         timings["verify"] = time.perf_counter() - t0
         stats["verified"] = ok
     stats["timings_s"] = timings
@@ -89,7 +104,9 @@ def _build(args, check: bool) -> tuple[dict, bool]:
     if getattr(args, "out", None):
         from tsvdag.svo_io import write_svo
 
-        write_svo(dag, args.out)
+        if structure is not svdag:
+            raise TsvdagInputError("--out writes .svo files, which hold plain SVDAGs: use --method svdag")
+        write_svo(svdag, args.out)
     return stats, ok
 
 
@@ -130,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
 
             args.input = "scene:" + (args.scene or DEFAULT_SCENE)
             args.voxelization, args.method, args.out = 6, "svdag", None
+            args.group_generators = args.group_elements = None
         stats, ok = _build(args, check=args.command in ("verify", "demo") or getattr(args, "verify", False))
         _emit(stats, args)
         if not ok:

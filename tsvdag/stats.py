@@ -52,10 +52,31 @@ def structure_stats(bricks: Bricks, dag: SVDAG, method: str = "svdag") -> dict:
         "method": method,
         "levels": levels,
         "total_items": int(sum(levels)),
+        "svdag_levels": levels,
         "svo_levels": svo,
         "svo_total_items": int(sum(svo)),
         "size_bytes": {"svo": svo_bytes(svo), "svdag32": svdag32_bytes(dag)},
     }
+
+
+def method_stats(structure) -> dict:
+    """Per-level counts of the built structure, and for transform-aware DAGs the group and the
+    invariance statistics (items per level with a non-trivial stabilizer; per element for
+    groups of order <= 64)."""
+    levels = structure.level_counts()
+    out = {"levels": levels, "total_items": int(sum(levels))}
+    group = getattr(structure, "group", None)
+    if group is not None:
+        out["group_order"] = int(group.order)
+        out["group_name"] = group.name
+        counts = structure.invariance_counts()
+        out["invariance"] = {
+            "symmetric_items": [int((s.sum(axis=1) > 1).sum()) for s in structure.stabilizers],
+            **({"per_element": [c.tolist() for c in counts]} if group.order <= 64 else {}),
+        }
+    else:
+        out["group_order"] = 1
+    return out
 
 
 def format_table(stats: dict) -> str:
@@ -63,11 +84,15 @@ def format_table(stats: dict) -> str:
     top = root_level(stats["resolution"])
     lines = [
         f"resolution {stats['resolution']}³   voxels {stats['num_voxels']:,}   method {stats['method']}",
-        f"{'level':>5} {'SVO items':>14} {stats['method'] + ' items':>16}",
+        f"{'level':>5} {'SVO items':>14} {'SVDAG items':>14} {stats['method'] + ' items':>16}",
     ]
     for i, level in enumerate(range(2, top + 1)):
-        lines.append(f"{level:>5} {stats['svo_levels'][i]:>14,} {stats['levels'][i]:>16,}")
-    lines.append(f"{'total':>5} {stats['svo_total_items']:>14,} {stats['total_items']:>16,}")
+        lines.append(
+            f"{level:>5} {stats['svo_levels'][i]:>14,} {stats['svdag_levels'][i]:>14,} {stats['levels'][i]:>16,}"
+        )
+    lines.append(
+        f"{'total':>5} {stats['svo_total_items']:>14,} {sum(stats['svdag_levels']):>14,} {stats['total_items']:>16,}"
+    )
     for name, size in stats["size_bytes"].items():
         lines.append(f"size {name:<10} {size:>14,} bytes")
     if "timings_s" in stats:

@@ -1,0 +1,63 @@
+"""The DAG construction methods by name, one entry point for the CLI, scripts and notebooks.
+
+``svdag`` (Kämpe et al. 2013, no transforms), ``ssvdag-original`` / ``ssvdag`` (Villanueva et
+al. 2016 with the 3-bit / fixed 7-bit invariance, §3.4), and the transform-aware DAGs of the
+paper over a group: ``S`` (mirrors), ``A`` (axis permutations), ``SA`` (both, the 48 cube
+symmetries), ``all`` (all 8! octant permutations), or any researcher-defined group.
+"""
+
+from __future__ import annotations
+
+from tsvdag.bricks import Bricks
+from tsvdag.dag import SVDAG, build_svdag, expand
+from tsvdag.errors import TsvdagInputError
+
+GROUP_METHODS = {"S": "S", "A": "A", "SA": "SA", "all": "all"}
+METHODS = ("svdag", "ssvdag-original", "ssvdag", "S", "A", "SA", "all", "group")
+
+
+def make_group(generators: str | None = None, elements: str | None = None):
+    """A researcher-defined group from the CLI syntax "E1;E2;..." (cube id 0..47 or p0,...,p7)."""
+    from groups import PermutationGroup, parse_elements
+
+    if generators and elements:
+        raise TsvdagInputError("give either --group-generators or --group-elements, not both")
+    if generators:
+        return PermutationGroup.from_generators(parse_elements(generators), name="custom")
+    if elements:
+        return PermutationGroup.from_elements(parse_elements(elements), name="custom")
+    raise TsvdagInputError("method 'group' needs --group-generators or --group-elements")
+
+
+def build_dag(source: Bricks | SVDAG, method: str = "svdag", group=None):
+    """Build the structure of ``method`` for a voxel set or an SVDAG (whose node order is kept:
+    the original SSVDAG depends on it).
+
+    Returns an :class:`SVDAG` for ``svdag``, else a :class:`TransformDAG`. ``group`` (a
+    :class:`groups.PermutationGroup`) overrides ``method`` with the transform-aware DAG over it.
+    """
+    from tsvdag.transform_dag import build_transform_dag
+
+    if group is not None:
+        return build_transform_dag(source, group)
+    if method not in METHODS or method == "group":
+        raise TsvdagInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS[:-1])}")
+    svdag = build_svdag(source) if isinstance(source, Bricks) else source
+    if method == "svdag":
+        return svdag if isinstance(source, Bricks) else build_svdag(expand(source))
+    if method.startswith("ssvdag"):
+        from search.ssvdag import build_ssvdag
+
+        return build_ssvdag(svdag, extended=method == "ssvdag")
+    from groups import named_group
+
+    return build_transform_dag(svdag, named_group(GROUP_METHODS[method]))
+
+
+def decode(structure) -> Bricks:
+    """Voxel set of any structure built here."""
+    from tsvdag.transform_dag import TransformDAG, expand_transform_dag
+
+    if isinstance(structure, TransformDAG):
+        return expand_transform_dag(structure)
+    return expand(structure)
