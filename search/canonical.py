@@ -17,7 +17,6 @@ chunk: CHUNK × |G| × 8 int32 per array.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -145,8 +144,9 @@ def _chunk_size(n: int, order: int) -> int:
     return full
 
 
-def canonicalise_nodes(group, child_item: np.ndarray, child_transform: np.ndarray, child_stab: np.ndarray,
-                       reps: np.ndarray) -> LevelCanon:
+def canonicalise_nodes(
+    group, child_item: np.ndarray, child_transform: np.ndarray, child_stab: np.ndarray, reps: np.ndarray
+) -> LevelCanon:
     """Canonical forms of inner nodes whose children are already canonical pointers.
 
     child_item: int32 (n, 8) canonical child item or -1; child_transform: int32 (n, 8) element
@@ -165,7 +165,7 @@ def canonicalise_nodes(group, child_item: np.ndarray, child_transform: np.ndarra
     for start in range(0, n, chunk):
         stop = min(start + chunk, n)
         args = [_pad_rows(a[start:stop], chunk) for a in (child_item, child_transform, child_stab)]
-        args[0][stop - start:] = -1
+        args[0][stop - start :] = -1
         c, t, gs, al = _canonical_chunk(*args, inv_perms, compose, reps_j)
         k = stop - start
         rows[start:stop, 0::2] = np.asarray(c)[:k]

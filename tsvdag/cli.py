@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from tsvdag.errors import TsvdagInputError
-
 from tsvdag.methods import METHODS
 
 
@@ -32,8 +31,12 @@ def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
         help="6-separating (default) or 26-separating (conservative)",
     )
     if method:
-        p.add_argument("--method", choices=METHODS, default="svdag",
-                       help="DAG construction method (default svdag); 'group' with --group-*")
+        p.add_argument(
+            "--method",
+            choices=METHODS,
+            default="svdag",
+            help="DAG construction method (default svdag); 'group' with --group-*",
+        )
         p.add_argument("--group-generators", help='custom group by generators "G1;G2;...": cube ids 0..47 or p0,...,p7')
         p.add_argument("--group-elements", help='custom group by all its elements "E1;E2;..." (checked to be a group)')
     p.add_argument("--quiet", action="store_true", help="no progress bars or tables")
