@@ -4,8 +4,8 @@ import itertools
 
 import numpy as np
 import pytest
-
 from conftest import MESH_FILES, REFERENCE, need, shared_mesh
+
 from groups import PermutationGroup, named_group
 from tsvdag import Bricks, build_svdag, expand, read_svo, voxelize_mesh
 from tsvdag.methods import build_dag, decode
