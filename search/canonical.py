@@ -48,6 +48,11 @@ class LevelCanon:
     def count(self) -> int:
         return int(self.stab_id.shape[0])
 
+    def stabilizers(self):
+        from tsvdag.transform_dag import Stabilizers
+
+        return Stabilizers(self.stab_id, tuple(np.flatnonzero(m).astype(np.int32) for m in self.stabs))
+
 
 def coset_representatives(group, stabs: np.ndarray) -> np.ndarray:
     """rep[s, T] = smallest element index of the coset T·H_s, int32 (s, |G|).

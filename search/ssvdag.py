@@ -113,7 +113,7 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
     3-bit invariance of Villanueva et al.
     """
     from groups import named_group
-    from tsvdag.transform_dag import TransformDAG
+    from tsvdag.transform_dag import Stabilizers, TransformDAG
 
     group = named_group("S")  # element index = mirror bits (ids sorted, perm_id 0)
     best, best_t, byte_tracked = _byte_table(extended)
@@ -121,7 +121,7 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
     ptr, t = best[raw], best_t[raw]
     handle, mirror, reps, stab = _match_level(_mirror_keys(ptr, t, byte_tracked[raw]), extended)
     leaves = svdag.leaves[reps]
-    stabilizers = [stab]
+    stabilizers = [Stabilizers.from_masks(stab)]
     items, transforms = [], []
     for rows in svdag.nodes:
         empty = rows == EMPTY
@@ -132,7 +132,7 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
         handle, mirror, reps, stab = _match_level(_mirror_keys(ptr, t, tracked), extended)
         items.append(ptr[reps].astype(np.int32))
         transforms.append(t[reps].astype(np.int32))
-        stabilizers.append(stab)
+        stabilizers.append(Stabilizers.from_masks(stab))
     return TransformDAG(
         svdag.resolution, group, leaves, tuple(items), tuple(transforms), int(mirror[0]), tuple(stabilizers)
     )

@@ -71,7 +71,7 @@ def method_stats(structure) -> dict:
         out["group_name"] = group.name
         counts = structure.invariance_counts()
         out["invariance"] = {
-            "symmetric_items": [int((s.sum(axis=1) > 1).sum()) for s in structure.stabilizers],
+            "symmetric_items": [int((s.sizes() > 1).sum()) for s in structure.stabilizers],
             **({"per_element": [c.tolist() for c in counts]} if group.order <= 64 else {}),
         }
     else:

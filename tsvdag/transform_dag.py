@@ -22,6 +22,37 @@ from tsvdag.dag import EMPTY, SVDAG, build_svdag
 
 
 @dataclass(frozen=True)
+class Stabilizers:
+    """Invariance of the items of one level: item k is unchanged by the group elements
+    ``sets[ids[k]]`` (sorted int32 element indices; a level has few distinct stabilizers).
+
+    ids: int32 (n,); sets: tuple of int32 (size,) arrays.
+    """
+
+    ids: np.ndarray
+    sets: tuple[np.ndarray, ...]
+
+    @staticmethod
+    def from_masks(masks: np.ndarray) -> "Stabilizers":
+        """From bool (n, |G|) membership masks."""
+        uniq, ids = np.unique(np.packbits(masks, axis=1), axis=0, return_inverse=True)
+        sets = tuple(np.flatnonzero(np.unpackbits(u)[: masks.shape[1]]).astype(np.int32) for u in uniq)
+        return Stabilizers(ids.astype(np.int32).ravel(), sets)
+
+    def sizes(self) -> np.ndarray:
+        """Stabilizer order of each item, int64 (n,)."""
+        return np.array([len(s) for s in self.sets], np.int64)[self.ids]
+
+    def per_element(self, order: int) -> np.ndarray:
+        """How many items each element leaves unchanged, int64 (order,)."""
+        weight = np.bincount(self.ids, minlength=len(self.sets))
+        out = np.zeros(order, np.int64)
+        for members, w in zip(self.sets, weight, strict=True):  # few distinct stabilizers
+            out[members] += w
+        return out
+
+
+@dataclass(frozen=True)
 class TransformDAG:
     """A DAG whose pointers carry group transforms.
 
@@ -32,7 +63,7 @@ class TransformDAG:
         child_item: tuple over levels 3..N of int32 (n_L, 8) child item indices (EMPTY = -1).
         child_transform: tuple over levels 3..N of int32 (n_L, 8) group element indices.
         root_transform: element index of the root pointer.
-        stabilizers: tuple over levels 2..N of bool (n_L, |G|) invariance masks of each item.
+        stabilizers: tuple over levels 2..N of :class:`Stabilizers`, the invariance of each item.
     """
 
     resolution: int
@@ -41,7 +72,7 @@ class TransformDAG:
     child_item: tuple[np.ndarray, ...]
     child_transform: tuple[np.ndarray, ...]
     root_transform: int
-    stabilizers: tuple[np.ndarray, ...]
+    stabilizers: tuple[Stabilizers, ...]
 
     def level_counts(self) -> list[int]:
         """Items per level, index 0 = level 2, last = root level."""
@@ -49,7 +80,7 @@ class TransformDAG:
 
     def invariance_counts(self) -> list[np.ndarray]:
         """Per level, how many items are invariant under each group element: int64 (|G|,)."""
-        return [s.sum(axis=0, dtype=np.int64) for s in self.stabilizers]
+        return [s.per_element(self.group.order) for s in self.stabilizers]
 
 
 def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
@@ -59,7 +90,7 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
     svdag = build_svdag(source) if isinstance(source, Bricks) else source
     canon = canonicalise_leaves(group, svdag.leaves)
     leaves = canon.canon[:, 0]
-    stabilizers = [canon.stabs[canon.stab_id]]
+    stabilizers = [canon.stabilizers()]
     items, transforms = [], []
     for rows in svdag.nodes:
         reps = coset_representatives(group, canon.stabs)
@@ -71,7 +102,7 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
         canon = canonicalise_nodes(group, c_item, c_t, c_stab, reps)
         items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
         transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
-        stabilizers.append(canon.stabs[canon.stab_id])
+        stabilizers.append(canon.stabilizers())
     root_transform = int(canon.transform[0])
     return TransformDAG(
         svdag.resolution, group, leaves, tuple(items), tuple(transforms), root_transform, tuple(stabilizers)
