@@ -41,8 +41,9 @@ class LevelCanon:
     canon: np.ndarray
     transform: np.ndarray
     stab_id: np.ndarray
-    stabs: np.ndarray
+    stabs: np.ndarray | None
     first: np.ndarray
+    stab_sets: tuple[np.ndarray, ...] | None = None  # instead of ``stabs`` for large groups
 
     @property
     def count(self) -> int:
@@ -51,7 +52,10 @@ class LevelCanon:
     def stabilizers(self):
         from tsvdag.transform_dag import Stabilizers
 
-        return Stabilizers(self.stab_id, tuple(np.flatnonzero(m).astype(np.int32) for m in self.stabs))
+        sets = self.stab_sets
+        if sets is None:
+            sets = tuple(np.flatnonzero(m).astype(np.int32) for m in self.stabs)
+        return Stabilizers(self.stab_id, sets)
 
 
 def coset_representatives(group, stabs: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ import numpy as np
 
 from tsvdag.bricks import Bricks
 from tsvdag.dag import EMPTY, SVDAG, build_svdag
+from tsvdag.errors import TsvdagInputError
 
 
 @dataclass(frozen=True)
@@ -85,21 +86,32 @@ class TransformDAG:
 
 def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
     """Transform-aware DAG of a voxel set (or of an SVDAG) under ``group``."""
-    from search.canonical import canonicalise_leaves, canonicalise_nodes, coset_representatives
+    from search import canonical, symmetric
 
+    if group.table is not None:
+        leaves_fn, nodes_fn = canonical.canonicalise_leaves, canonical.canonicalise_nodes
+        cosets = lambda c: canonical.coset_representatives(group, c.stabs)  # noqa: E731
+    elif group.order == symmetric.ORDER and group.n == 8:
+        leaves_fn, nodes_fn = symmetric.canonicalise_leaves_symmetric, symmetric.canonicalise_nodes_symmetric
+        cosets = lambda c: symmetric.coset_table(group, c.stab_sets)  # noqa: E731
+    else:
+        raise TsvdagInputError(
+            f"groups of order {group.order} are not supported: the search handles groups of order <= 2048 "
+            "and the full group of all 8! permutations"
+        )
     svdag = build_svdag(source) if isinstance(source, Bricks) else source
-    canon = canonicalise_leaves(group, svdag.leaves)
+    canon = leaves_fn(group, svdag.leaves)
     leaves = canon.canon[:, 0]
     stabilizers = [canon.stabilizers()]
     items, transforms = [], []
     for rows in svdag.nodes:
-        reps = coset_representatives(group, canon.stabs)
+        reps = cosets(canon)
         empty = rows == EMPTY
         safe = np.where(empty, 0, rows)
         c_item = np.where(empty, EMPTY, canon.item[safe]).astype(np.int32)
         c_stab = np.where(empty, 0, canon.stab_id[np.maximum(c_item, 0)]).astype(np.int32)
         c_t = np.where(empty, 0, reps[c_stab, canon.transform[safe]]).astype(np.int32)
-        canon = canonicalise_nodes(group, c_item, c_t, c_stab, reps)
+        canon = nodes_fn(group, c_item, c_t, c_stab, reps)
         items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
         transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
         stabilizers.append(canon.stabilizers())
