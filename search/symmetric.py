@@ -27,12 +27,38 @@ from functools import lru_cache
 
 import numpy as np
 
-from groups import lehmer_rank
+from groups import lehmer_rank as _lehmer_rank_slow
 from search.canonical import LevelCanon
 
 ORDER = 40320
 BATCH_PAIRS = 1 << 18  # (item, candidate) pairs per batch
 _RNG_HASH = np.random.default_rng(0x5EED).integers(1, 2**63, size=ORDER, dtype=np.int64)
+
+
+@lru_cache(maxsize=1)
+def _rank_lookup() -> np.ndarray:
+    """Lehmer rank of every permutation of 8 by its 24-bit code Σ p[i] << 3i: int32 (2^24,)
+    (64 MiB, built once), ten times faster than counting inversions."""
+    from groups import lehmer_unrank
+
+    perms = lehmer_unrank(np.arange(ORDER), 8).astype(np.int64)
+    table = np.full(1 << 24, -1, np.int32)
+    table[(perms << (3 * np.arange(8))).sum(axis=1)] = np.arange(ORDER, dtype=np.int32)
+    return table
+
+
+def lehmer_rank(perms: np.ndarray) -> np.ndarray:
+    """Lehmer ranks of permutations of 8: int (..., 8) -> int32 (...).
+
+    The 8 entries are packed as bytes into one uint64 and squeezed to 3 bits each."""
+    p = np.asarray(perms)
+    if p.shape[-1] != 8:
+        return _lehmer_rank_slow(p)
+    x = np.ascontiguousarray(p, dtype=np.uint8).view("<u8")[..., 0]
+    code = x & np.uint64(0x7)
+    for i in range(1, 8):
+        code |= (x >> np.uint64(5 * i)) & np.uint64(0x7 << (3 * i))
+    return _rank_lookup()[code.astype(np.int64)]
 
 
 @lru_cache(maxsize=None)
@@ -178,7 +204,7 @@ def coset_table(group, stab_sets) -> np.ndarray:
     """rep[s, T] for all T (by rank) and each stabilizer (sorted rank arrays): int32 (s, 40320)."""
     all_perms = group.perms.astype(np.int64)
     out = np.empty((len(stab_sets), ORDER), np.int32)
-    for s, members in enumerate(stab_sets):  # few distinct stabilizers
+    for s, members in enumerate(stab_sets):  # one per distinct stabilizer
         if members.shape[0] == 1:
             out[s] = np.arange(ORDER)
         else:
@@ -192,26 +218,27 @@ def canonicalise_nodes_symmetric(group, child_item, child_transform, child_stab,
     child_item: int32 (n, 8) (-1 = empty); child_transform: int32 (n, 8) ranks; child_stab:
     int32 (n, 8); reps: int32 (s, 40320) coset representatives of the child level."""
     n = child_item.shape[0]
-    perms = group.perms.astype(np.int64)
+    perms = group.perms
     order = np.argsort(child_item, axis=1, kind="stable")
     sigma0 = np.argsort(order, axis=1).astype(np.int8)
     sorted_items = np.take_along_axis(child_item, order, axis=1)
     starts = _run_starts(sorted_items)
     out = _Collector(n, 16, np.int32)
     for rows, betas in _batches(starts):
-        pi = _candidates(sigma0[rows], betas).astype(np.int64)  # (r, c, 8)
+        pi = _candidates(sigma0[rows], betas)  # int8 (r, c, 8)
         r, c = pi.shape[:2]
-        t_perm = perms[child_transform[rows]]  # (r, 8 slots, 8)
-        # (π∘T_k)[i] = π[T_k[i]] for every candidate and slot: (r, c, 8 slots, 8)
-        composed = np.take_along_axis(pi[:, :, None, :], t_perm[:, None, :, :], axis=3)
+        t_perm = perms[child_transform[rows]].astype(np.int32)  # (r, 8 slots, 8)
+        # (π∘T_k)[i] = π[T_k[i]] for every candidate and slot, gathered from the flat π array.
+        base = (np.arange(r * c, dtype=np.int32) * 8).reshape(r, c, 1, 1)
+        composed = np.take(pi.reshape(-1), base + t_perm[:, None, :, :])  # int8 (r, c, 8, 8)
         rank = lehmer_rank(composed)
         rep = reps[child_stab[rows][:, None, :], rank]  # (r, c, 8)
         rep = np.where(child_item[rows][:, None, :] < 0, 0, rep)
-        img = np.zeros((r, c, 8), np.int64)
-        np.put_along_axis(img, pi, rep, axis=2)  # slot k's pointer lands at position π[k]
+        img = np.zeros((r, c, 8), np.int32)
+        np.put_along_axis(img, pi.astype(np.intp), rep, axis=2)  # slot k's pointer lands at position π[k]
         alive = np.ones((r, c), bool)
         for pos in range(8):
-            key = np.where(alive, img[:, :, pos], np.iinfo(np.int64).max)
+            key = np.where(alive, img[:, :, pos], np.iinfo(np.int32).max)
             alive &= img[:, :, pos] == key.min(axis=1, keepdims=True)
         best = img[np.arange(r), alive.argmax(axis=1)]
         canon = np.empty((r, 16), np.int32)
