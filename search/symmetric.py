@@ -23,7 +23,7 @@ Cost per level: Σ over items of ∏ m! candidate images × 8 slots; memory boun
 from __future__ import annotations
 
 import itertools
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -61,13 +61,15 @@ def lehmer_rank(perms: np.ndarray) -> np.ndarray:
     return _rank_lookup()[code.astype(np.int64)]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _run_permutations(starts_mask: int) -> np.ndarray:
     """Permutations of 8 positions within runs: int8 (∏ m!, 8). Bit p of ``starts_mask`` set =
     a run starts at position p (bit 0 always)."""
     starts = [p for p in range(8) if starts_mask >> p & 1] + [8]
     runs = [range(a, b) for a, b in itertools.pairwise(starts)]
-    rows = [sum((list(p) for p in combo), []) for combo in itertools.product(*(itertools.permutations(r) for r in runs))]
+    rows = [
+        sum((list(p) for p in combo), []) for combo in itertools.product(*(itertools.permutations(r) for r in runs))
+    ]
     return np.array(rows, np.int8)
 
 
@@ -158,7 +160,7 @@ def canonicalise_leaves_symmetric(group, leaves: np.ndarray) -> LevelCanon:
     sigma0 = np.argsort(order, axis=1).astype(np.int8)  # slot k -> sorted position
     starts = _run_starts(np.take_along_axis(pop, order, axis=1))
     out = _Collector(n, 1, np.uint64)
-    weights = (np.uint64(1) << (np.uint64(8) * (7 - np.arange(8, dtype=np.uint64))))
+    weights = np.uint64(1) << (np.uint64(8) * (7 - np.arange(8, dtype=np.uint64)))
     for rows, betas in _batches(starts):
         pi = _candidates(sigma0[rows], betas)  # (r, c, 8)
         inv = np.argsort(pi, axis=2)  # image slot a holds source slot inv[a]

@@ -34,7 +34,7 @@ class Stabilizers:
     sets: tuple[np.ndarray, ...]
 
     @staticmethod
-    def from_masks(masks: np.ndarray) -> "Stabilizers":
+    def from_masks(masks: np.ndarray) -> Stabilizers:
         """From bool (n, |G|) membership masks."""
         uniq, ids = np.unique(np.packbits(masks, axis=1), axis=0, return_inverse=True)
         sets = tuple(np.flatnonzero(np.unpackbits(u)[: masks.shape[1]]).astype(np.int32) for u in uniq)
