@@ -1,0 +1,89 @@
+"""Shared plumbing of the table scripts: inputs by name, timing, writing Markdown/CSV/JSON."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import tsvdag
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "data"
+SCENES = {
+    "bunny": SHARED / "meshes" / "stanford_bunny_zipper.ply",
+    "dragon": SHARED / "meshes" / "stanford_dragon_vrip.ply",
+    "armadillo": SHARED / "meshes" / "stanford_armadillo_86k.obj",
+    "tower": SHARED / "meshes" / "artist_dragon_tower_holes.obj",
+    "bunny_watertight": SHARED / "meshes" / "stanford_bunny_watertight_odedstein.obj",
+    "gyroid": "scene:gyroid",
+}
+
+
+def parser(description: str, default_resolution: int) -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument(
+        "scenes",
+        nargs="*",
+        default=["bunny", "dragon", "armadillo", "tower"],
+        help=f"scene names ({', '.join(SCENES)}), mesh files, or .svo files",
+    )
+    ap.add_argument("--resolution", type=int, default=default_resolution)
+    ap.add_argument("--quick", action="store_true", help="small run: 256³, bunny and dragon")
+    ap.add_argument("--out", default=str(ROOT / "out"), help="output folder")
+    return ap
+
+
+def resolve(args) -> tuple[list[str], int]:
+    if args.quick:
+        return ["bunny", "dragon"], 256
+    return args.scenes, args.resolution
+
+
+def load(scene: str, resolution: int):
+    """(label, SVDAG in a deterministic order, voxel count). An .svo file keeps its node order
+    and its own resolution; a mesh is voxelized (6-separating, the authors' mapping)."""
+    source = str(SCENES.get(scene, scene))
+    if source.endswith(".svo"):
+        dag = tsvdag.read_svo(source)
+        return Path(source).stem, dag, tsvdag.expand(dag).num_voxels
+    loaded = tsvdag.load_input(source, resolution)
+    return scene, tsvdag.build_svdag(loaded.bricks), loaded.bricks.num_voxels
+
+
+def timed(fn, *a, **kw):
+    t0 = time.perf_counter()
+    out = fn(*a, **kw)
+    return out, time.perf_counter() - t0
+
+
+def write(out_dir: str, name: str, header: list[str], rows: list[list], config: dict, raw: dict, notes: str) -> None:
+    """Write NAME.md, NAME.csv and NAME.json (rows, configuration and raw numbers)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    md = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    md += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    (out / f"{name}.md").write_text("\n".join(md) + "\n\n" + notes + "\n")
+    with open(out / f"{name}.csv", "w", newline="") as fh:
+        csv.writer(fh).writerows([header, *rows])
+    payload = {
+        "table": name,
+        "config": config,
+        "header": header,
+        "rows": rows,
+        "raw": raw,
+        "machine": platform.platform(),
+        "python": sys.version.split()[0],
+        "argv": sys.argv,
+    }
+    (out / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
+    print("\n".join(md))
+    print(f"\nwrote {out / name}.md/.csv/.json")
+
+
+def pct(value: int, base: int) -> str:
+    return f"{100.0 * (value - base) / base:+.1f}%"

@@ -1,0 +1,49 @@
+"""Table 1 of the paper: how much of the all-8!-permutations reduction the 48 cube symmetries get.
+
+Per scene: nodes + leaves (all levels, root included) of the SVDAG and of the transform-aware
+DAGs with S (mirrors), A (axis permutations), S+A (48 cube transforms) and all 8! octant
+permutations, each with its size relative to all 8!. The paper reports S+A within 0.2–3.6 % of
+all 8! at 64k³; the brute force over 8! limits this table to moderate resolutions.
+
+    python papers_figures/table1.py --quick
+    python papers_figures/table1.py bunny dragon --resolution 1024 --out out/
+"""
+
+from __future__ import annotations
+
+from _common import load, parser, pct, resolve, timed, write
+
+import tsvdag
+
+METHODS = ["svdag", "S", "A", "SA", "all"]
+LABELS = {"svdag": "SVDAG", "S": "S", "A": "A", "SA": "S+A", "all": "all 8!"}
+
+
+def main() -> None:
+    args = parser("Table 1: transform subsets vs all 8! permutations", 512).parse_args()
+    scenes, resolution = resolve(args)
+    rows, raw = [], {}
+    for scene in scenes:
+        label, svdag, voxels = load(scene, resolution)
+        counts, seconds = {}, {}
+        for method in METHODS:
+            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
+            counts[method] = built.level_counts()
+        total = {m: sum(c) for m, c in counts.items()}
+        rows.append([label, svdag.resolution] + [f"{total[m]:,} ({pct(total[m], total['all'])})" for m in METHODS])
+        raw[label] = {
+            "resolution": svdag.resolution,
+            "num_voxels": voxels,
+            "levels": counts,
+            "total_items": total,
+            "build_s": seconds,
+        }
+    header = ["scene", "resolution"] + [LABELS[m] for m in METHODS]
+    notes = "Nodes + leaves, root included; in brackets relative to all 8! permutations."
+    write(
+        args.out, "table1", header, rows, {"scenes": scenes, "resolution": resolution, "methods": METHODS}, raw, notes
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""Table 2 of the paper: nodes + leaves per method, relative to the SSVDAG.
+
+Columns: SVDAG (Kämpe 2013), SSVDAG (Villanueva 2016, original 3-bit invariance, the
+baseline), SSVDAG with the paper's invariance fix (= S), and the transform-aware DAGs S, A,
+S+A. The S+A+T column arrives with translation matching. The paper's figures at 64k³:
+SVDAG +23…+32 %, S −2…−8 %, A +1…+6 %, S+A −16…−22 %.
+
+    python papers_figures/table2.py --quick
+    python papers_figures/table2.py bunny dragon armadillo tower --resolution 2048
+"""
+
+from __future__ import annotations
+
+from _common import load, parser, pct, resolve, timed, write
+
+import tsvdag
+
+METHODS = ["svdag", "ssvdag-original", "ssvdag", "S", "A", "SA"]
+LABELS = {"svdag": "SVDAG", "ssvdag-original": "SSVDAG", "ssvdag": "SSVDAG (fixed)", "S": "S", "A": "A", "SA": "S+A"}
+BASE = "ssvdag-original"
+
+
+def main() -> None:
+    args = parser("Table 2: nodes + leaves per method relative to SSVDAG", 1024).parse_args()
+    scenes, resolution = resolve(args)
+    rows, raw = [], {}
+    for scene in scenes:
+        label, svdag, voxels = load(scene, resolution)
+        counts, seconds = {}, {}
+        for method in METHODS:
+            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
+            assert tsvdag.decode(built).equals(tsvdag.expand(svdag)), (label, method)
+            counts[method] = built.level_counts()
+        total = {m: sum(c) for m, c in counts.items()}
+        cells = [f"{total[m]:,}" if m == BASE else f"{total[m]:,} ({pct(total[m], total[BASE])})" for m in METHODS]
+        rows.append([label, svdag.resolution, f"{voxels:,}"] + cells)
+        raw[label] = {
+            "resolution": svdag.resolution,
+            "num_voxels": voxels,
+            "levels": counts,
+            "total_items": total,
+            "build_s": seconds,
+        }
+    header = ["scene", "resolution", "voxels"] + [LABELS[m] for m in METHODS]
+    notes = (
+        "Nodes + leaves, root included; in brackets relative to SSVDAG (original invariance). Every structure verified."
+    )
+    write(
+        args.out, "table2", header, rows, {"scenes": scenes, "resolution": resolution, "methods": METHODS}, raw, notes
+    )
+
+
+if __name__ == "__main__":
+    main()
