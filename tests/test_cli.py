@@ -53,3 +53,23 @@ def test_reference_svo_stats_match(tmp_path, reference):
     stats = json.loads((tmp_path / "s.json").read_text())
     assert stats["levels"] == reference["dragon"]["256"]["levels"]["svdag"]
     assert stats["size_bytes"]["svdag32"] == reference["dragon"]["256"]["size_bytes"]["svdag32"]
+
+
+def test_methods_and_custom_groups_via_cli(tmp_path, capsys):
+    grid = np.random.default_rng(1).random((32, 32, 32)) < 0.05
+    np.save(tmp_path / "v.npy", np.argwhere(grid))
+    base = ["verify", str(tmp_path / "v.npy"), "--resolution", "32", "--quiet"]
+    for extra in (
+        ["--method", "SA"],
+        ["--method", "all"],
+        ["--method", "ssvdag-original"],
+        ["--group-generators", "1;8"],
+        ["--group-elements", "0;1"],
+    ):
+        out = tmp_path / "s.json"
+        assert main(base + extra + ["--stats", str(out)]) == 0, extra
+        stats = json.loads(out.read_text())
+        assert stats["verified"] and stats["group_order"] in (48, 40320, 8, 4, 2)
+    assert main(base + ["--group-elements", "0;1;8"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: not a group")

@@ -34,12 +34,13 @@ def test_every_method_is_lossless_on_shared_meshes(name, res):
     bricks = voxelize_mesh(v, f, res)
     svdag = build_svdag(bricks)
     counts = {}
-    for method in ["svdag", *CUBE_METHODS]:
+    for method in ["svdag", *CUBE_METHODS, "all"]:
         built = build_dag(svdag, method)
         assert decode(built).equals(bricks), method
         counts[method] = built.level_counts()
     assert counts["ssvdag"] == counts["S"]
-    for small, big in [("svdag", "S"), ("svdag", "A"), ("S", "SA"), ("A", "SA"), ("ssvdag-original", "ssvdag")]:
+    pairs = [("svdag", "S"), ("svdag", "A"), ("S", "SA"), ("A", "SA"), ("SA", "all"), ("ssvdag-original", "ssvdag")]
+    for small, big in pairs:
         assert all(b <= s for s, b in zip(counts[small], counts[big], strict=True)), (small, big)
 
 
@@ -135,3 +136,14 @@ def test_invariance_statistics():
     per_level = built.invariance_counts()
     assert per_level[-1].tolist() == [1] * 48
     assert all(c[0] == n for c, n in zip(per_level, built.level_counts(), strict=True))  # identity fixes all
+
+
+def test_kernel_compiles_for_few_shapes():
+    """Padding to bucket sizes: two scenes of different sizes reuse the compiled kernel."""
+    from search.canonical import _canonical_chunk
+
+    before = _canonical_chunk._cache_size()
+    for seed, res in [(0, 64), (1, 128)]:
+        grid = np.random.default_rng(seed).random((res,) * 3) < 0.02
+        build_dag(Bricks.from_dense(grid), "SA")
+    assert _canonical_chunk._cache_size() - before <= 4

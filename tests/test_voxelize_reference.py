@@ -32,7 +32,7 @@ def test_matches_authors_voxelizer(scene, res):
     ref = expand(read_svo(need(REFERENCE / f"{scene}_{res}.svo")))
     v, f = shared_mesh(MESH_OF[scene])
     ours = voxelize_mesh(v, f, res)
-    diff = _symmetric_difference(ours.to_voxels(), ref.to_voxels())
+    diff = 0 if ours.equals(ref) else _symmetric_difference(ours.to_voxels(), ref.to_voxels())
     assert diff <= 1e-4 * ref.num_voxels, f"{diff} voxels differ of {ref.num_voxels}"
     assert diff == 0, f"not bit-exact: {diff} voxels differ"  # stronger than required, and true
 
