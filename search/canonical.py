@@ -59,16 +59,50 @@ class LevelCanon:
 
 
 def coset_representatives(group, stabs: np.ndarray) -> np.ndarray:
-    """rep[s, T] = smallest element index of the coset T·H_s, int32 (s, |G|).
+    """rep[s, P]: the stored transform for every pointer transform P to an item with
+    stabilizer H_s, int32 (s, |G|); constant on the coset P·H_s.
 
-    stabs: bool (s, |G|) subgroup masks. Uses the group's composition table.
+    Following the authors' search, which tries elements T in id order and stores T⁻¹ for the
+    first T mapping the subtree onto the kept item, rep(P) = (min {T : T = h∘P⁻¹, h ∈ H})⁻¹.
+    So the identity is stored whenever the coset holds it. Uses the composition table.
     """
     table = group.table
     order = group.order
+    inv_p = group.inverse  # column P of table[:, inv_p] is h∘P⁻¹ over h
     out = np.empty((stabs.shape[0], order), np.int32)
-    for s, mask in enumerate(stabs):  # few distinct stabilizers (at most the subgroups of G)
-        out[s] = np.where(mask[None, :], table, order).min(axis=1)
+    for s, mask in enumerate(stabs):  # one per distinct stabilizer
+        first_t = np.where(mask[:, None], table[:, inv_p], order).min(axis=0)
+        out[s] = group.inverse[first_t]
     return out
+
+
+def rebase_to_first(group, canon: LevelCanon) -> LevelCanon:
+    """Keep the first member (input order) of each class, as it is, instead of the canonical
+    image: as the authors do, so that stored transforms, and hence encoded sizes, agree.
+
+    A member x = T_x(K) and the first x_f = T_f(K) give x = (T_x∘T_f⁻¹)(x_f), and
+    Stab(x_f) = T_f·Stab(K)·T_f⁻¹.
+    """
+    table, inv = group.table, group.inverse
+    t_first = canon.transform[canon.first]
+    transform = table[canon.transform, inv[t_first[canon.item]]].astype(np.int32)
+    old = canon.stabs[canon.stab_id]  # (m, |G|) masks of Stab(K)
+    h = np.arange(group.order)
+    conj = table[table[t_first[:, None], h[None, :]], inv[t_first][:, None]]  # T_f∘h∘T_f⁻¹
+    masks = np.zeros_like(old)
+    np.put_along_axis(masks, conj, old, axis=1)
+    bits = np.packbits(masks, axis=1)
+    _, stab_first, stab_id = np.unique(
+        bits.view(np.dtype((np.void, bits.shape[1]))).ravel(), return_index=True, return_inverse=True
+    )
+    return LevelCanon(
+        item=canon.item,
+        canon=canon.canon,
+        transform=transform,
+        stab_id=stab_id.astype(np.int32).ravel(),
+        stabs=masks[stab_first],
+        first=canon.first,
+    )
 
 
 def _stabilizers(group, alive: np.ndarray, g_star: np.ndarray) -> np.ndarray:

@@ -8,7 +8,9 @@ single item of the top level seen through ``root_transform``.
 
 Construction (:func:`build_transform_dag`) is bottom-up over the levels of the plain SVDAG:
 canonicalise the leaves, rewrite each level-3 node's children as canonical pointers,
-canonicalise those nodes, and so on (:mod:`search.canonical`).
+canonicalise those nodes, and so on (:mod:`search.canonical`). Each class is stored as its
+first member in input order (for an ``.svo`` file: file order), unchanged, as the authors'
+tools do; the other members point to it with a transform.
 """
 
 from __future__ import annotations
@@ -99,9 +101,16 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
             f"groups of order {group.order} are not supported: the search handles groups of order <= 2048 "
             "and the full group of all 8! permutations"
         )
+    # Groups with tables keep the first member of each class as it is (the authors' choice);
+    # for all 8! the stored item is the canonical image (conjugating 8! stabilizers is costly).
+    keep_first = group.table is not None
     svdag = build_svdag(source) if isinstance(source, Bricks) else source
     canon = leaves_fn(group, svdag.leaves)
-    leaves = canon.canon[:, 0]
+    if keep_first:
+        canon = canonical.rebase_to_first(group, canon)
+        leaves = svdag.leaves[canon.first]
+    else:
+        leaves = canon.canon[:, 0]
     stabilizers = [canon.stabilizers()]
     items, transforms = [], []
     for rows in svdag.nodes:
@@ -112,8 +121,13 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
         c_stab = np.where(empty, 0, canon.stab_id[np.maximum(c_item, 0)]).astype(np.int32)
         c_t = np.where(empty, 0, reps[c_stab, canon.transform[safe]]).astype(np.int32)
         canon = nodes_fn(group, c_item, c_t, c_stab, reps)
-        items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
-        transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
+        if keep_first:
+            canon = canonical.rebase_to_first(group, canon)
+            items.append(c_item[canon.first])
+            transforms.append(c_t[canon.first])
+        else:
+            items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
+            transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
         stabilizers.append(canon.stabilizers())
     root_transform = int(canon.transform[0])
     return TransformDAG(
