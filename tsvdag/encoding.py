@@ -1,0 +1,286 @@
+"""The paper's 16-bit encoding of (transform-aware) DAGs (§5; DESIGN §5), as words.
+
+Layout of one level (levels are stored bottom-up, 3 .. root; leaves are 8-byte uint64)::
+
+    node    = header, pointer_0, pointer_1, ...      (uint16 words, children in octant order)
+    header  = Σ_i code_i << 2i                        code: 00 empty, 01/10/11 = 1/2/3 words
+    pointer = value in 1..3 words, least significant word first
+
+The index in a pointer is the child's **word offset** in its level's stream (the leaf index for
+pointers to leaves), so Algorithm 1 finds child n with two popcounts on the header.
+
+Pointer value (``base``): v = index; when the pointer has a transform, v = v<<3 | perm (if axis
+permutations are on), v = v<<3 | sym (if mirrors are on); when any transform type is on,
+v = v<<1 | has_transform. Example: index 5, sym 3, S only -> ((5<<3 | 3)<<1 | 1) = 87, 1 word.
+
+``tables`` (§5.2): per level, the distinct pointers are visited by descending reference count;
+each is stored inline as ``v<<1`` in >= 2 words or as an index into a per-level table of 64-bit
+entries (1 word while the table has <= 65535 entries, else ``index<<1 | 1``), whichever is
+cheaper by ``refs·index_words + 4 < refs·inline_words``; a pointer of > 3 words inline must go
+into the table. ``tables+huffman`` (§5.1) replaces the perm/sym bits and the flag by a
+length-limited Huffman code of the pointer type (perm<<3 | sym) built per level over all type
+values (zero frequencies included), frequencies counted over distinct pointers, stored LSB-first
+below the index: v = index<<code_bits | code.
+
+Before encoding, each level is ordered by descending reference count from the (already
+ordered) parent level, top-down; unreferenced items are dropped. Ties are broken by a fixed
+pseudo-random permutation of the input order: the authors use an unstable sort on hash-ordered
+items, which leaves tie order open (their sizes vary within about half a percent with it).
+
+Size = 2·words + 8·leaves + 8·table entries.
+
+``ssvdag`` is the baseline encoding of Villanueva et al. 2016 for mirror-only structures: the
+same 16-bit headers, pointers ``index<<3 | mirror`` in one word if they fit in 16 bits, else two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tsvdag.dag import EMPTY, SVDAG
+from tsvdag.errors import TsvdagInputError
+
+CONFIGS = ("base", "tables", "tables+huffman", "ssvdag")
+HUFFMAN_LIMIT = 16
+TABLE_ENTRY_WORDS = 4
+MAX_ONE_WORD_TABLE = 65535
+
+
+def bit_width(v: np.ndarray) -> np.ndarray:
+    """Number of significant bits of non-negative int64 values, int64 (...); 0 for 0."""
+    x = np.asarray(v, np.int64).copy()
+    n = np.zeros(x.shape, np.int64)
+    for shift in (32, 16, 8, 4, 2, 1):
+        high = x >> shift
+        big = high > 0
+        n += shift * big
+        x = np.where(big, high, x)
+    return n + (x > 0)
+
+
+def words_of(v: np.ndarray, minimum: int = 1) -> np.ndarray:
+    return np.maximum(minimum, (bit_width(v) + 15) // 16)
+
+
+@dataclass(frozen=True)
+class Pointers:
+    """A structure to encode, as cube-transform pointers.
+
+    leaves: uint64 (n_2,); child_item: per level 3..N int32 (n_L, 8) (EMPTY = -1);
+    child_tid: per level int64 (n_L, 8) cube transform ids (sym | perm<<3), 0 where none;
+    symmetry / axis: which transform types the structure uses; root_tid: the root's id.
+    """
+
+    resolution: int
+    leaves: np.ndarray
+    child_item: tuple[np.ndarray, ...]
+    child_tid: tuple[np.ndarray, ...]
+    symmetry: bool
+    axis: bool
+    root_tid: int = 0
+
+
+def pointers_of(structure) -> Pointers:
+    """Adapt an SVDAG or a TransformDAG over a group of cube transforms."""
+    if isinstance(structure, SVDAG):
+        zeros = tuple(np.zeros(n.shape, np.int64) for n in structure.nodes)
+        return Pointers(structure.resolution, structure.leaves, structure.nodes, zeros, False, False)
+    group = structure.group
+    if group.id_kind != "cube":
+        raise TsvdagInputError(
+            f"the 16-bit encoding stores cube transforms (mirrors and axis permutations); group "
+            f"{group.name!r} of order {group.order} has other elements"
+        )
+    ids = group.ids.astype(np.int64)
+    tids = tuple(np.where(c == EMPTY, 0, ids[t]) for c, t in zip(structure.child_item, structure.child_transform,
+                                                                   strict=True))
+    return Pointers(structure.resolution, structure.leaves, structure.child_item, tids,
+                    symmetry=bool(np.any(ids & 7)), axis=bool(np.any(ids >> 3)),
+                    root_tid=int(ids[structure.root_transform]))
+
+
+def _tie_break(n: int) -> np.ndarray:
+    """A fixed pseudo-random key per input position (splitmix64), uint64 (n,)."""
+    z = np.arange(n, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def reference_order(p: Pointers) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Top-down reference-count order: (leaf order, node order per level 3..N-1 + [root]).
+
+    Each order lists the kept input items of a level, most referenced first."""
+    top = len(p.child_item)
+    orders: list[np.ndarray] = [np.zeros(0, np.int64)] * top
+    if top == 0:
+        return np.arange(p.leaves.shape[0]), []
+    orders[top - 1] = np.zeros(1, np.int64)
+    leaf_order = None
+    for li in range(top - 1, -1, -1):
+        rows = p.child_item[li][orders[li]]
+        n_child = p.leaves.shape[0] if li == 0 else p.child_item[li - 1].shape[0]
+        refs = np.bincount(rows[rows != EMPTY], minlength=n_child)
+        used = np.flatnonzero(refs)
+        order = used[np.lexsort((_tie_break(n_child)[used], -refs[used]))]
+        if li == 0:
+            leaf_order = order
+        else:
+            orders[li - 1] = order
+    return leaf_order, orders
+
+
+@dataclass(frozen=True)
+class EncodedLevel:
+    """One node level: words uint16 (W,), node_offsets int64 (n,) of the kept nodes in order,
+    table uint64 (E,) of its child pointers, Huffman code lengths int64 (K,) (empty if none)."""
+
+    words: np.ndarray
+    node_offsets: np.ndarray
+    table: np.ndarray
+    code_lengths: np.ndarray
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """A structure in the 16-bit encoding: leaves uint64 (S,) in stored order and the node
+    levels 3..N (bottom-up). ``config`` is one of CONFIGS."""
+
+    resolution: int
+    config: str
+    symmetry: bool
+    axis: bool
+    root_tid: int
+    leaves: np.ndarray
+    levels: tuple[EncodedLevel, ...]
+
+    @property
+    def size_bytes(self) -> int:
+        words = sum(int(lv.words.shape[0]) for lv in self.levels)
+        entries = sum(int(lv.table.shape[0]) for lv in self.levels)
+        return 2 * words + 8 * int(self.leaves.shape[0]) + 8 * entries
+
+
+def _type_symbols(tid: np.ndarray, symmetry: bool, axis: bool) -> tuple[np.ndarray, int]:
+    """Huffman symbol of each pointer type and the alphabet size (all values, DESIGN §5)."""
+    s = np.zeros(tid.shape, np.int64)
+    k = 1
+    if axis:
+        s, k = tid >> 3, 6
+    if symmetry:
+        s, k = (s << 3) | (tid & 7), k * 8
+    return s, k
+
+
+def _values(index, tid, p: Pointers, config: str, lengths_codes=None) -> np.ndarray:
+    """Pointer values before the table decision (int64)."""
+    v = index.astype(np.int64)
+    if config == "tables+huffman":
+        if lengths_codes is None:
+            return v
+        sym, (lengths, codes) = lengths_codes
+        return (v << lengths[sym]) | codes[sym].astype(np.int64)
+    if not (p.symmetry or p.axis):
+        return v
+    has = tid != 0
+    t = v.copy()
+    if p.axis:
+        t = (t << 3) | (tid >> 3)
+    if p.symmetry:
+        t = (t << 3) | (tid & 7)
+    return (np.where(has, t, v) << 1) | has
+
+
+def _table_choice(refs: np.ndarray, inline_words: np.ndarray) -> np.ndarray:
+    """Which distinct pointers (in visiting order) go into the table, bool (k,)."""
+    must = inline_words > 3
+    cost = np.where(must, np.iinfo(np.int64).max // 2, refs * inline_words)
+    one_word = refs * 1 + TABLE_ENTRY_WORDS < cost
+    in_first = np.cumsum(one_word) <= MAX_ONE_WORD_TABLE + 1
+    two_word = refs * 2 + TABLE_ENTRY_WORDS < cost
+    return np.where(in_first, one_word, two_word)
+
+
+def encode(structure, config: str = "base") -> Encoded:
+    """Encode an SVDAG or cube-group TransformDAG in the paper's 16-bit format."""
+    if config not in CONFIGS:
+        raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
+    p = pointers_of(structure)
+    if config == "ssvdag" and p.axis:
+        raise TsvdagInputError("the SSVDAG encoding stores mirrors only: use a mirror-only method (S, ssvdag)")
+    leaf_order, orders = reference_order(p)
+    child_index = np.full(p.leaves.shape[0], -1, np.int64)
+    child_index[leaf_order] = np.arange(leaf_order.shape[0])
+    levels = []
+    for li, order in enumerate(orders):
+        rows = p.child_item[li][order]
+        tids = p.child_tid[li][order]
+        slot_node, slot = np.nonzero(rows != EMPTY)
+        index = child_index[rows[slot_node, slot]]
+        tid = tids[slot_node, slot]
+        lengths = np.zeros(0, np.int64)
+        if config == "ssvdag":  # Villanueva et al.: index<<3 | mirror in 16 or 32 bits
+            value = (index << 3) | (tid & 7)
+            nwords = np.where(value <= 0xFFFF, 1, 2)
+            table = np.zeros(0, np.uint64)
+        elif config == "base":
+            value = _values(index, tid, p, config)
+            nwords = words_of(value)
+            table = np.zeros(0, np.uint64)
+        else:
+            # distinct pointers of the level by (index, transform), counted over slots
+            key = (index << 6) | tid
+            uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
+            u_index, u_tid = uniq >> 6, uniq & 63
+            lc = None
+            if config == "tables+huffman":
+                from tsvdag.huffman import canonical_codes, code_lengths
+
+                sym, k = _type_symbols(u_tid, p.symmetry, p.axis)
+                lengths = code_lengths(np.bincount(sym, minlength=k), HUFFMAN_LIMIT).astype(np.int64)
+                lc = (sym, (lengths, canonical_codes(lengths)))
+            e = _values(u_index, u_tid, p, config, lc)
+            inline = e << 1
+            inline_words = words_of(inline, minimum=2)
+            visit = np.lexsort((_tie_break(uniq.shape[0]), -refs))
+            chosen_sorted = _table_choice(refs[visit], inline_words[visit])
+            chosen = np.zeros(uniq.shape[0], bool)
+            chosen[visit] = chosen_sorted
+            t_pos = np.full(uniq.shape[0], -1, np.int64)
+            t_pos[visit[chosen_sorted]] = np.arange(int(chosen_sorted.sum()))
+            t_val = np.where(t_pos <= MAX_ONE_WORD_TABLE, t_pos, (t_pos << 1) | 1)
+            t_words = np.where(t_pos <= MAX_ONE_WORD_TABLE, 1, words_of(t_val))
+            u_value = np.where(chosen, t_val, inline)
+            u_words = np.where(chosen, t_words, inline_words)
+            value, nwords = u_value[inverse], u_words[inverse]
+            table = e[visit[chosen_sorted]].astype(np.uint64)
+        if nwords.size and nwords.max() > 3:
+            raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
+        words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords)
+        levels.append(EncodedLevel(words, offsets, table, lengths))
+        child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
+        child_index[order] = offsets
+    return Encoded(p.resolution, config, p.symmetry, p.axis, p.root_tid, p.leaves[leaf_order], tuple(levels))
+
+
+def _emit(n_nodes: int, slot_node, slot, value, nwords) -> tuple[np.ndarray, np.ndarray]:
+    """Lay out headers and pointer words of one level: (uint16 words, node offsets).
+
+    slot_node, slot: int (k,) node and octant of each pointer, node-major and slot-ascending
+    (as np.nonzero gives them); value, nwords: int64 (k,)."""
+    node_words = 1 + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
+    offsets = np.concatenate([[0], np.cumsum(node_words)[:-1]]).astype(np.int64)
+    words = np.zeros(int(node_words.sum()), np.uint16)
+    header = np.zeros(n_nodes, np.int64)
+    np.add.at(header, slot_node, nwords << (2 * slot))
+    words[offsets] = header.astype(np.uint16)
+    # word position of each pointer: after its node's header and the node's earlier pointers
+    before = np.cumsum(nwords) - nwords
+    node_first = np.searchsorted(slot_node, slot_node)  # first pointer of the same node
+    start = offsets[slot_node] + 1 + before - before[node_first]
+    for k in range(3):
+        m = nwords > k
+        words[start[m] + k] = ((value[m] >> (16 * k)) & 0xFFFF).astype(np.uint16)
+    return words, offsets
