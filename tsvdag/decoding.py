@@ -14,12 +14,16 @@ from tsvdag.bricks import Bricks
 from tsvdag.encoding import Encoded, EncodedLevel
 
 
-def _read_pointers(level: EncodedLevel, offsets: np.ndarray):
+def _read_pointers(level: EncodedLevel, offsets: np.ndarray, svdag32: bool = False):
     """Children of the nodes at ``offsets``: (instance, slot, value, words), int64 each."""
     words = level.words.astype(np.int64)
     header = words[offsets]
-    codes = (header[:, None] >> (2 * np.arange(8))) & 3  # (k, 8)
-    start = offsets[:, None] + 1 + np.cumsum(codes, axis=1) - codes
+    if svdag32:  # child mask, then two words per child
+        codes = ((header[:, None] >> np.arange(8)) & 1) * 2
+        start = offsets[:, None] + 2 + np.cumsum(codes, axis=1) - codes
+    else:
+        codes = (header[:, None] >> (2 * np.arange(8))) & 3  # (k, 8)
+        start = offsets[:, None] + 1 + np.cumsum(codes, axis=1) - codes
     inst, slot = np.nonzero(codes)
     n = codes[inst, slot]
     pos = start[inst, slot]
@@ -33,6 +37,8 @@ def _read_pointers(level: EncodedLevel, offsets: np.ndarray):
 def _split(enc: Encoded, level: EncodedLevel, value: np.ndarray, nwords: np.ndarray):
     """Pointer value -> (child index, cube transform id), int64 each."""
     e = value
+    if enc.config == "svdag32":
+        return e, np.zeros(e.shape, np.int64)
     if enc.config == "ssvdag":
         return e >> 3, e & 7
     if enc.config != "base":
@@ -77,9 +83,11 @@ def decode_encoded(enc: Encoded) -> Bricks:
     keys = np.zeros(1, np.uint64)
     offsets = np.zeros(1, np.int64)
     acc = np.array([enc.root_tid], np.int64)
-    for level in reversed(enc.levels):
-        inst, slot, value, nwords = _read_pointers(level, offsets)
+    for depth, level in enumerate(reversed(enc.levels)):
+        inst, slot, value, nwords = _read_pointers(level, offsets, enc.config == "svdag32")
         index, tid = _split(enc, level, value, nwords)
+        if enc.config == "svdag32" and depth < len(enc.levels) - 1:
+            index = index * 2  # uint32 offsets -> uint16 words
         a = acc[inst]
         keys = (keys[inst] << np.uint64(3)) | cube.perms[a, slot].astype(np.uint64)
         acc = cube.compose(a, tid).astype(np.int64)

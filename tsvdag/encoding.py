@@ -42,7 +42,7 @@ import numpy as np
 from tsvdag.dag import EMPTY, SVDAG
 from tsvdag.errors import TsvdagInputError
 
-CONFIGS = ("base", "tables", "tables+huffman", "ssvdag")
+CONFIGS = ("base", "tables", "tables+huffman", "ssvdag", "svdag32")
 HUFFMAN_LIMIT = 16
 TABLE_ENTRY_WORDS = 4
 MAX_ONE_WORD_TABLE = 65535
@@ -221,7 +221,13 @@ def encode(structure, config: str = "base") -> Encoded:
         index = child_index[rows[slot_node, slot]]
         tid = tids[slot_node, slot]
         lengths = np.zeros(0, np.int64)
-        if config == "ssvdag":  # Villanueva et al.: index<<3 | mirror in 16 or 32 bits
+        if config == "svdag32":  # Kämpe et al.: uint32 child mask, then uint32 offsets (in uint32s)
+            if p.symmetry or p.axis:
+                raise TsvdagInputError("the SVDAG32 encoding has no transforms: use --method svdag")
+            value = index if li == 0 else index // 2
+            nwords = np.full(index.shape, 2, np.int64)
+            table = np.zeros(0, np.uint64)
+        elif config == "ssvdag":  # Villanueva et al.: index<<3 | mirror in 16 or 32 bits
             value = (index << 3) | (tid & 7)
             nwords = np.where(value <= 0xFFFF, 1, 2)
             table = np.zeros(0, np.uint64)
@@ -258,28 +264,30 @@ def encode(structure, config: str = "base") -> Encoded:
             table = e[visit[chosen_sorted]].astype(np.uint64)
         if nwords.size and nwords.max() > 3:
             raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
-        words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords)
+        words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
         levels.append(EncodedLevel(words, offsets, table, lengths))
         child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
         child_index[order] = offsets
     return Encoded(p.resolution, config, p.symmetry, p.axis, p.root_tid, p.leaves[leaf_order], tuple(levels))
 
 
-def _emit(n_nodes: int, slot_node, slot, value, nwords) -> tuple[np.ndarray, np.ndarray]:
+def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Lay out headers and pointer words of one level: (uint16 words, node offsets).
 
     slot_node, slot: int (k,) node and octant of each pointer, node-major and slot-ascending
-    (as np.nonzero gives them); value, nwords: int64 (k,)."""
-    node_words = 1 + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
+    (as np.nonzero gives them); value, nwords: int64 (k,). SVDAG32 headers are a 32-bit child
+    mask (two words) instead of the 2-bit codes."""
+    head = 2 if svdag32 else 1
+    node_words = head + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
     offsets = np.concatenate([[0], np.cumsum(node_words)[:-1]]).astype(np.int64)
     words = np.zeros(int(node_words.sum()), np.uint16)
     header = np.zeros(n_nodes, np.int64)
-    np.add.at(header, slot_node, nwords << (2 * slot))
-    words[offsets] = header.astype(np.uint16)
+    np.add.at(header, slot_node, (1 << slot) if svdag32 else nwords << (2 * slot))
+    words[offsets] = header.astype(np.uint16)  # a child mask fits the first of the two words
     # word position of each pointer: after its node's header and the node's earlier pointers
     before = np.cumsum(nwords) - nwords
     node_first = np.searchsorted(slot_node, slot_node)  # first pointer of the same node
-    start = offsets[slot_node] + 1 + before - before[node_first]
+    start = offsets[slot_node] + head + before - before[node_first]
     for k in range(3):
         m = nwords > k
         words[start[m] + k] = ((value[m] >> (16 * k)) & 0xFFFF).astype(np.uint16)
