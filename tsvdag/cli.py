@@ -72,7 +72,7 @@ def _build(args, check: bool) -> tuple[dict, bool]:
     from tsvdag.dag import build_svdag
     from tsvdag.inputs import load_input
     from tsvdag.methods import build_dag, decode, make_group
-    from tsvdag.stats import method_stats, peak_rss_mb, structure_stats
+    from tsvdag.stats import encoded_sizes, method_stats, peak_rss_mb, structure_stats
 
     method = getattr(args, "method", "svdag")
     custom = getattr(args, "group_generators", None) or getattr(args, "group_elements", None)
@@ -92,6 +92,9 @@ def _build(args, check: bool) -> tuple[dict, bool]:
         timings["build"] = time.perf_counter() - t0
     stats = structure_stats(loaded.bricks, svdag, "group" if group is not None else method)
     stats.update(method_stats(structure))
+    t0 = time.perf_counter()
+    stats["size_bytes"].update(encoded_sizes(structure))
+    timings["encode"] = time.perf_counter() - t0
     stats["input"] = str(args.input)
     stats["input_kind"] = loaded.kind
     if loaded.kind in ("mesh", "scene"):

@@ -94,11 +94,18 @@ def pointers_of(structure) -> Pointers:
             f"{group.name!r} of order {group.order} has other elements"
         )
     ids = group.ids.astype(np.int64)
-    tids = tuple(np.where(c == EMPTY, 0, ids[t]) for c, t in zip(structure.child_item, structure.child_transform,
-                                                                   strict=True))
-    return Pointers(structure.resolution, structure.leaves, structure.child_item, tids,
-                    symmetry=bool(np.any(ids & 7)), axis=bool(np.any(ids >> 3)),
-                    root_tid=int(ids[structure.root_transform]))
+    tids = tuple(
+        np.where(c == EMPTY, 0, ids[t]) for c, t in zip(structure.child_item, structure.child_transform, strict=True)
+    )
+    return Pointers(
+        structure.resolution,
+        structure.leaves,
+        structure.child_item,
+        tids,
+        symmetry=bool(np.any(ids & 7)),
+        axis=bool(np.any(ids >> 3)),
+        root_tid=int(ids[structure.root_transform]),
+    )
 
 
 def _tie_break(n: int) -> np.ndarray:

@@ -71,10 +71,11 @@ from typing import NamedTuple
 import numpy as np
 
 _U64 = np.uint64
+IntArray = Sequence[int] | np.ndarray  # any 1-D integer sequence
 MAX_CODE_BITS = 63  # codes are uint64, and the accumulator 2^M must fit too
 
 
-def _as_freqs(freqs: Sequence[int] | np.ndarray) -> np.ndarray:
+def _as_freqs(freqs: IntArray) -> np.ndarray:
     """Validated frequencies: any 1-D non-negative integer sequence -> int64 (K,)."""
     f = np.asarray(freqs)
     if f.ndim != 1:
@@ -128,7 +129,7 @@ def _kraft_numerator(lengths: np.ndarray, bits: int) -> int:
     return sum(1 << (bits - int(n)) for n in lengths if n > 0)
 
 
-def code_lengths(freqs: Sequence[int] | np.ndarray, limit: int = 16) -> np.ndarray:
+def code_lengths(freqs: IntArray, limit: int = 16) -> np.ndarray:
     """Optimal code lengths of at most ``limit`` bits with the authors' tie rules.
 
     freqs: (K,) non-negative integers, zeros allowed. Returns int64 (K,): all >= 1 for K >= 2,
@@ -148,7 +149,7 @@ def code_lengths(freqs: Sequence[int] | np.ndarray, limit: int = 16) -> np.ndarr
     return lengths
 
 
-def _as_lengths(lengths: Sequence[int] | np.ndarray) -> np.ndarray:
+def _as_lengths(lengths: IntArray) -> np.ndarray:
     """Validated code lengths: 1-D integers in [0, MAX_CODE_BITS] -> int64 (K,)."""
     n = np.asarray(lengths)
     if n.ndim != 1 or (n.size and n.dtype.kind not in "iu"):
@@ -174,7 +175,7 @@ def reverse_bits(codes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return out
 
 
-def canonical_codes(lengths: Sequence[int] | np.ndarray) -> np.ndarray:
+def canonical_codes(lengths: IntArray) -> np.ndarray:
     """Canonical codewords, stored LSB-first (first code bit = bit 0).
 
     lengths: (K,) integers; 0 means no code, except for the single symbol of a 1-symbol
@@ -216,7 +217,7 @@ class DecodeTable(NamedTuple):
         return int(self.symbol[x]), int(self.length[x])
 
 
-def decode_table(lengths: Sequence[int] | np.ndarray, codes: Sequence[int] | np.ndarray, limit: int = 16) -> DecodeTable:
+def decode_table(lengths: IntArray, codes: IntArray, limit: int = 16) -> DecodeTable:
     """The 2^max_len-entry decoding table of an LSB-first prefix code.
 
     lengths: (K,) integers <= limit; codes: (K,) LSB-first codewords, each < 2^len. For

@@ -59,6 +59,23 @@ def structure_stats(bricks: Bricks, dag: SVDAG, method: str = "svdag") -> dict:
     }
 
 
+def encoded_sizes(structure) -> dict:
+    """Bytes of ``structure`` under every encoding that can hold it (DESIGN §5): the paper's
+    16-bit encoding in its three configurations (cube-transform structures), and Villanueva's
+    SSVDAG encoding for mirror-only structures."""
+    from tsvdag.encoding import encode, pointers_of
+
+    group = getattr(structure, "group", None)
+    if group is not None and group.id_kind != "cube":
+        return {}
+    out = {
+        f"tdag16_{c.replace('+', '_')}": encode(structure, c).size_bytes for c in ("base", "tables", "tables+huffman")
+    }
+    if group is not None and not pointers_of(structure).axis:
+        out["ssvdag"] = encode(structure, "ssvdag").size_bytes
+    return out
+
+
 def method_stats(structure) -> dict:
     """Per-level counts of the built structure, and for transform-aware DAGs the group and the
     invariance statistics (items per level with a non-trivial stabilizer; per element for

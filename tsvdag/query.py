@@ -1,0 +1,211 @@
+"""Random access: occupancy of voxels straight from the encoded words, a jitted JAX kernel.
+
+For one voxel the kernel walks from the root: at a node covering (2^L)³ it takes the child
+octant of the voxel in world space, maps it to the stored slot through the inverse of the
+accumulated transform, finds the child's words with two popcounts on the header (Algorithm 1 of
+the paper), decodes the pointer (table entry, Huffman code or plain bits), and composes the
+child's transform into the accumulated one. At the leaf the voxel's bit is mapped the same way.
+The kernel is written for one voxel and ``vmap``ped; it runs unchanged on CPU and GPU.
+
+JAX runs in 32 bits here (the library never enables x64), so 48-bit pointer values are carried
+as (low 32 bits, high 16 bits) and 64-bit leaves and table entries as two uint32 halves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from tsvdag.encoding import Encoded
+
+_U32 = jnp.uint32
+
+
+@dataclass(frozen=True)
+class DeviceEncoding:
+    """The arrays of an :class:`Encoded` structure laid out for the kernel (all jnp arrays):
+    words uint32 (W,), level_base int32 (levels,) start of each node level (top first);
+    table_lo/hi uint32 (E,), table_base int32 (levels,); leaf_lo/hi uint32 (S,);
+    huff_symbol/length int32 (H,), huff_base int32 (levels,), huff_bits int32 (levels,)."""
+
+    words: jax.Array
+    level_base: jax.Array
+    table_lo: jax.Array
+    table_hi: jax.Array
+    table_base: jax.Array
+    leaf_lo: jax.Array
+    leaf_hi: jax.Array
+    huff_symbol: jax.Array
+    huff_length: jax.Array
+    huff_base: jax.Array
+    huff_bits: jax.Array
+    perms: jax.Array
+    inverse: jax.Array
+    compose: jax.Array
+
+
+def to_device(enc: Encoded) -> DeviceEncoding:
+    """Concatenate the levels (top level first) and split 64-bit values into halves."""
+    from groups import named_group
+    from tsvdag.huffman import canonical_codes, decode_table
+
+    levels = list(reversed(enc.levels))
+    sizes = [lv.words.shape[0] for lv in levels]
+    level_base = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32) if levels else np.zeros(0, np.int32)
+    words = np.concatenate([lv.words for lv in levels] + [np.zeros(4, np.uint16)]).astype(np.uint32)
+    tables = [lv.table for lv in levels]
+    t_sizes = [t.shape[0] for t in tables]
+    table_base = np.concatenate([[0], np.cumsum(t_sizes)[:-1]]).astype(np.int32) if levels else np.zeros(0, np.int32)
+    table = np.concatenate(tables + [np.zeros(1, np.uint64)]).astype(np.uint64)
+    symbols, lengths, h_base, h_bits = [], [], [], []
+    total = 0
+    for lv in levels:
+        bits = int(lv.code_lengths.max()) if lv.code_lengths.size else 0
+        if enc.config == "tables+huffman" and bits > 0:
+            sym, ln = decode_table(lv.code_lengths, canonical_codes(lv.code_lengths))
+        else:
+            sym, ln = np.zeros(1, np.int32), np.zeros(1, np.int32)
+        symbols.append(sym.astype(np.int32))
+        lengths.append(ln.astype(np.int32))
+        h_base.append(total)
+        h_bits.append(bits if enc.config == "tables+huffman" else 0)
+        total += sym.shape[0]
+    cube = named_group("SA")
+    leaves = enc.leaves.astype(np.uint64)
+    return DeviceEncoding(
+        words=jnp.asarray(words),
+        level_base=jnp.asarray(level_base),
+        table_lo=jnp.asarray((table & np.uint64(0xFFFFFFFF)).astype(np.uint32)),
+        table_hi=jnp.asarray((table >> np.uint64(32)).astype(np.uint32)),
+        table_base=jnp.asarray(table_base),
+        leaf_lo=jnp.asarray((leaves & np.uint64(0xFFFFFFFF)).astype(np.uint32)),
+        leaf_hi=jnp.asarray((leaves >> np.uint64(32)).astype(np.uint32)),
+        huff_symbol=jnp.asarray(np.concatenate(symbols + [np.zeros(1, np.int32)])),
+        huff_length=jnp.asarray(np.concatenate(lengths + [np.zeros(1, np.int32)])),
+        huff_base=jnp.asarray(np.array(h_base, np.int32)),
+        huff_bits=jnp.asarray(np.array(h_bits, np.int32)),
+        perms=jnp.asarray(cube.perms.astype(np.int32)),
+        inverse=jnp.asarray(cube.inverse.astype(np.int32)),
+        compose=jnp.asarray(cube.table.astype(np.int32)),
+    )
+
+
+def _shr(lo, hi, k):
+    """(lo, hi) >> k for 0 <= k < 32 (k traced, uint32)."""
+    k = k.astype(_U32)
+    carry = jnp.where(k == 0, _U32(0), hi << ((_U32(32) - k) & _U32(31)))
+    return (lo >> k) | carry, hi >> k
+
+
+def _popcount16(x):
+    return jax.lax.population_count(x.astype(_U32)).astype(jnp.int32)
+
+
+def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool, axis: bool):
+    """Pointer value -> (index uint32, cube transform id int32) at node level ``depth``."""
+    if config == "svdag32":
+        return lo, jnp.int32(0)
+    if config == "ssvdag":
+        return _shr(lo, hi, jnp.uint32(3))[0], (lo & 7).astype(jnp.int32)
+    if config != "base":
+        in_table = (n == 1) | ((lo & 1) == 1)
+        t_idx = jnp.where(n == 1, lo, _shr(lo, hi, jnp.uint32(1))[0]).astype(jnp.int32)
+        t_idx = jnp.where(in_table, t_idx, 0) + d.table_base[depth]
+        e_lo, e_hi = _shr(lo, hi, jnp.uint32(1))
+        lo = jnp.where(in_table, d.table_lo[t_idx], e_lo)
+        hi = jnp.where(in_table, d.table_hi[t_idx], e_hi)
+    tid = jnp.int32(0)
+    if config == "tables+huffman":
+        bits = d.huff_bits[depth]
+        mask = (_U32(1) << bits.astype(_U32)) - _U32(1)
+        slot = (lo & mask).astype(jnp.int32) + d.huff_base[depth]
+        sym, length = d.huff_symbol[slot], d.huff_length[slot]
+        lo, hi = _shr(lo, hi, length)
+        if symmetry:
+            tid = sym & 7
+            sym = sym >> 3
+        if axis:
+            tid = tid | (sym << 3)
+        return lo, jnp.where(bits > 0, tid, 0)
+    if symmetry or axis:
+        has = (lo & 1) == 1
+        lo, hi = _shr(lo, hi, jnp.uint32(1))
+        if symmetry:
+            tid = jnp.where(has, (lo & 7).astype(jnp.int32), 0)
+            s_lo, s_hi = _shr(lo, hi, jnp.uint32(3))
+            lo, hi = jnp.where(has, s_lo, lo), jnp.where(has, s_hi, hi)
+        if axis:
+            tid = tid | jnp.where(has, (lo & 7).astype(jnp.int32) << 3, 0)
+            s_lo, s_hi = _shr(lo, hi, jnp.uint32(3))
+            lo, hi = jnp.where(has, s_lo, lo), jnp.where(has, s_hi, hi)
+    return lo, tid
+
+
+def _query_one(d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry: bool, axis: bool):
+    x, y, z = xyz[0], xyz[1], xyz[2]
+    acc = root_tid
+    offset = jnp.int32(0)
+    alive = jnp.bool_(True)
+    svdag32 = config == "svdag32"
+    for depth in range(top - 2):  # node levels top .. 3
+        shift = top - 1 - depth
+        world = ((x >> shift) & 1) | (((y >> shift) & 1) << 1) | (((z >> shift) & 1) << 2)
+        stored = d.perms[d.inverse[acc], world]
+        pos0 = d.level_base[depth] + offset
+        header = d.words[pos0]
+        if svdag32:
+            code = jnp.where((header >> stored.astype(_U32)) & 1 == 1, 2, 0)
+            before = 2 * _popcount16(header & ((_U32(1) << stored.astype(_U32)) - 1))
+            pos = pos0 + 2 + before
+        else:
+            code = ((header >> (2 * stored).astype(_U32)) & 3).astype(jnp.int32)
+            low = header & ((_U32(1) << (2 * stored).astype(_U32)) - 1)
+            before = _popcount16(low & 0x5555) + 2 * _popcount16(low & 0xAAAA)
+            pos = pos0 + 1 + before
+        alive &= code > 0
+        pos = jnp.where(alive, pos, 0)
+        w0, w1, w2 = d.words[pos], d.words[pos + 1], d.words[pos + 2]
+        lo = w0 | jnp.where(code >= 2, w1 << 16, _U32(0))
+        hi = jnp.where(code >= 3, w2, _U32(0))
+        index, tid = _split(d, depth, lo, hi, code, config, symmetry, axis)
+        if svdag32 and depth < top - 3:
+            index = index * 2
+        acc = d.compose[acc, tid]
+        offset = jnp.where(alive, index.astype(jnp.int32), 0)
+    p = d.perms[d.inverse[acc]]
+    o_w = ((x >> 1) & 1) | (((y >> 1) & 1) << 1) | (((z >> 1) & 1) << 2)
+    j_w = (x & 1) | ((y & 1) << 1) | ((z & 1) << 2)
+    bit = (8 * p[o_w] + p[j_w]).astype(_U32)
+    leaf = jnp.where(bit < 32, d.leaf_lo[offset], d.leaf_hi[offset])
+    return alive & (((leaf >> (bit & 31)) & 1) == 1)
+
+
+@partial(jax.jit, static_argnames=("top", "config", "symmetry", "axis"))
+def _query(d, xyz, root_tid, top, config, symmetry, axis):
+    return jax.vmap(_query_one, in_axes=(None, 0, None, None, None, None, None))(
+        d, xyz, root_tid, top, config, symmetry, axis
+    )
+
+
+jax.tree_util.register_dataclass(DeviceEncoding, data_fields=list(DeviceEncoding.__dataclass_fields__), meta_fields=[])
+
+
+def query(enc: Encoded, voxels: np.ndarray, device: DeviceEncoding | None = None, batch: int = 1 << 16) -> np.ndarray:
+    """Occupancy of voxels (int (k, 3) in [0, R)) from the encoded words: bool (k,).
+
+    Batches are padded to ``batch`` so that one compiled kernel serves any query count."""
+    d = device if device is not None else to_device(enc)
+    top = enc.resolution.bit_length() - 1
+    v = np.asarray(voxels, np.int32).reshape(-1, 3)
+    out = np.zeros(v.shape[0], bool)
+    for start in range(0, v.shape[0], batch):
+        chunk = v[start : start + batch]
+        padded = np.zeros((batch, 3), np.int32)
+        padded[: chunk.shape[0]] = chunk
+        res = _query(d, jnp.asarray(padded), jnp.int32(enc.root_tid), top, enc.config, enc.symmetry, enc.axis)
+        out[start : start + chunk.shape[0]] = np.asarray(res)[: chunk.shape[0]]
+    return out
