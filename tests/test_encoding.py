@@ -1,0 +1,83 @@
+"""Encodings: sizes against the authors' tools, exact round trips and random access."""
+
+import numpy as np
+import pytest
+
+from conftest import MESH_FILES, REFERENCE, need, shared_mesh
+from tsvdag import Bricks, build_dag, build_svdag, expand, read_svo, voxelize_mesh
+from tsvdag.decoding import decode_encoded
+from tsvdag.encoding import bit_width, encode
+from tsvdag.query import query, to_device
+from tsvdag.stats import svdag32_bytes
+
+REFERENCE_FILES = [("bunny", r) for r in (256, 512, 1024, 2048, 4096)] + [("dragon", r) for r in (256, 512, 1024, 2048)]
+CONFIGS_OF = {
+    "svdag": ["base", "tables", "tables+huffman", "svdag32"],
+    "S": ["base", "tables", "tables+huffman", "ssvdag"],
+    "ssvdag": ["ssvdag", "base"],
+    "ssvdag-original": ["ssvdag"],
+    "A": ["base", "tables+huffman"],
+    "SA": ["base", "tables", "tables+huffman"],
+}
+
+
+def test_bit_width_is_exact_at_powers_of_two():
+    v = np.array([0, 1, 2, 3, 2**15, 2**16 - 1, 2**16, 2**31, 2**47 + 5, 2**62], np.int64)
+    assert bit_width(v).tolist() == [int(x).bit_length() for x in v]
+
+
+@pytest.mark.parametrize("scene,res", REFERENCE_FILES)
+def test_sizes_match_the_authors(scene, res, reference):
+    """Tables+Huffman and SVDAG32 sizes are exact; the base configuration is within the spread
+    that the open tie order of the authors' unstable sort leaves (measured <= 0.7 %)."""
+    dag = read_svo(need(REFERENCE / f"{scene}_{res}.svo"))
+    sizes = reference[scene][str(res)]["size_bytes"]
+    assert encode(dag, "svdag32").size_bytes == sizes["svdag32"] == svdag32_bytes(dag)
+    for method, recorded in sizes.items():
+        if method == "svdag32" or "+T" in method:
+            continue
+        built = dag if method == "svdag" else build_dag(dag, method)
+        if "tdag16_tables_huffman" in recorded:
+            assert encode(built, "tables+huffman").size_bytes == recorded["tdag16_tables_huffman"], method
+        if "tdag16_base" in recorded:
+            ours = encode(built, "base").size_bytes
+            assert abs(ours - recorded["tdag16_base"]) <= 0.0075 * recorded["tdag16_base"], method
+
+
+def _check_round_trip(structure, bricks, config, dense=None):
+    enc = encode(structure, config)
+    assert decode_encoded(enc).equals(bricks), config
+    voxels = bricks.to_voxels()
+    device = to_device(enc)
+    assert query(enc, voxels, device).all(), config
+    # as many empty cells as there are voxels (and the occupied ones among random cells)
+    rng = np.random.default_rng(len(voxels))
+    cells = rng.integers(0, bricks.resolution, size=(4 * len(voxels) + 64, 3))
+    empty = cells[~dense[cells[:, 0], cells[:, 1], cells[:, 2]]][: len(voxels)]
+    assert not query(enc, empty, device).any(), config
+
+
+@pytest.mark.parametrize("name", sorted(MESH_FILES))
+@pytest.mark.parametrize("res", [256, 512])
+def test_round_trip_every_method_and_config(name, res):
+    v, f = shared_mesh(name)
+    bricks = voxelize_mesh(v, f, res)
+    dense = bricks.to_dense()
+    svdag = build_svdag(bricks)
+    for method, configs in CONFIGS_OF.items():
+        built = svdag if method == "svdag" else build_dag(svdag, method)
+        for config in configs:
+            _check_round_trip(built, bricks, config, dense)
+
+
+@pytest.mark.parametrize("res", [4, 8, 64])
+def test_degenerate_grids(res):
+    for grid in (np.zeros((res,) * 3, bool), np.ones((res,) * 3, bool)):
+        grid = grid.copy()
+        grid[0, 0, 0] = True
+        bricks = Bricks.from_dense(grid)
+        for method in ("svdag", "SA"):
+            built = build_dag(bricks, method)
+            for config in ("base", "tables", "tables+huffman"):
+                _check_round_trip(built, bricks, config, grid)
+    assert expand(build_svdag(Bricks.from_dense(np.ones((8,) * 3, bool)))).num_voxels == 512
