@@ -10,7 +10,15 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("script,columns", [("table1.py", ["S+A", "all 8!"]), ("table2.py", ["SSVDAG", "S+A"])])
+@pytest.mark.parametrize(
+    "script,columns",
+    [
+        ("table1.py", ["S+A", "all 8!"]),
+        ("table2.py", ["SSVDAG", "S+A"]),
+        ("table3.py", ["tables+huffman"]),
+        ("table4.py", ["SVDAG32", "S+A (ours)"]),
+    ],
+)
 def test_table_script_writes_markdown_csv_json(tmp_path, script, columns):
     cmd = [
         sys.executable,
@@ -27,4 +35,4 @@ def test_table_script_writes_markdown_csv_json(tmp_path, script, columns):
     assert all(c in md for c in columns)
     data = json.loads((tmp_path / f"{name}.json").read_text())
     assert data["config"]["resolution"] == 32 and data["rows"][0][0] == "gyroid"
-    assert (tmp_path / f"{name}.csv").read_text().count("\n") == 2
+    assert (tmp_path / f"{name}.csv").read_text().count("\n") >= 2

@@ -1,0 +1,47 @@
+"""Table 4 of the paper: memory of each format, relative to the SSVDAG.
+
+Columns: SVO (8 B per node and leaf), SVDAG32 (Kämpe et al. 2013), SSVDAG (Villanueva et al.
+2016, its 16/32-bit encoding of the original-invariance SSVDAG, the baseline), and the paper's
+encoding of S+A in its best configuration (the smaller of base and tables+huffman). The paper's
+S+A+T column (17–39 % below SSVDAG at 64k³) arrives with translation matching.
+
+    python papers_figures/table4.py --quick
+"""
+
+from __future__ import annotations
+
+from _common import load, parser, pct, resolve, write
+
+import tsvdag
+from tsvdag.encoding import encode
+from tsvdag.stats import structure_stats
+
+
+def main() -> None:
+    args = parser("Table 4: bytes per format relative to SSVDAG", 1024).parse_args()
+    scenes, resolution = resolve(args)
+    rows, raw = [], {}
+    for scene in scenes:
+        label, svdag, voxels = load(scene, resolution)
+        bricks = tsvdag.expand(svdag)
+        base = structure_stats(bricks, svdag)["size_bytes"]
+        ssvdag = encode(tsvdag.build_dag(svdag, "ssvdag-original"), "ssvdag").size_bytes
+        sa = tsvdag.build_dag(svdag, "SA")
+        ours = {c: encode(sa, c).size_bytes for c in ("base", "tables+huffman")}
+        best = min(ours.values())
+        sizes = {"svo": base["svo"], "svdag32": base["svdag32"], "ssvdag": ssvdag, "SA": best}
+        rows.append(
+            [label, svdag.resolution]
+            + [
+                f"{sizes[k]:,}" if k == "ssvdag" else f"{sizes[k]:,} ({pct(sizes[k], ssvdag)})"
+                for k in ("svo", "svdag32", "ssvdag", "SA")
+            ]
+        )
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, "size_bytes": sizes, "SA_configs": ours}
+    header = ["scene", "resolution", "SVO", "SVDAG32", "SSVDAG", "S+A (ours)"]
+    notes = "Bytes; in brackets relative to SSVDAG (Villanueva's encoding of the original SSVDAG)."
+    write(args.out, "table4", header, rows, {"scenes": scenes, "resolution": resolution}, raw, notes)
+
+
+if __name__ == "__main__":
+    main()
