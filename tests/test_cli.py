@@ -73,3 +73,54 @@ def test_methods_and_custom_groups_via_cli(tmp_path, capsys):
     assert main(base + ["--group-elements", "0;1;8"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: not a group")
+
+
+def test_encode_info_decode_query(tmp_path, capsys):
+    grid = np.random.default_rng(4).random((32, 32, 32)) < 0.05
+    np.save(tmp_path / "v.npy", np.argwhere(grid))
+    for method, encoding in [("SA", "tables+huffman"), ("svdag", "svdag32"), ("ssvdag", "ssvdag"), ("S", "base")]:
+        out = tmp_path / f"{method}.tsvdag"
+        argv = [
+            "encode",
+            str(tmp_path / "v.npy"),
+            "--resolution",
+            "32",
+            "--method",
+            method,
+            "--encoding",
+            encoding,
+            "--out",
+            str(out),
+            "--quiet",
+            "--stats",
+            str(tmp_path / "e.json"),
+        ]
+        assert main(argv) == 0
+        stats = json.loads((tmp_path / "e.json").read_text())
+        assert stats["verified"] and stats["size_bytes"]["encoded"] > 0
+        assert main(["info", str(out), "--json"]) == 0
+        info = json.loads(capsys.readouterr().out)
+        assert info["encoding"] == encoding and info["resolution"] == 32
+        assert main(["decode", str(out), "--out", str(tmp_path / "d.npy")]) == 0
+        assert np.array_equal(np.sort(np.load(tmp_path / "d.npy"), axis=0), np.sort(np.argwhere(grid), axis=0))
+        x, y, z = np.argwhere(grid)[0]
+        assert main(["query", str(out), str(x), str(y), str(z)]) == 0
+        assert capsys.readouterr().out.strip() == "1"
+    assert main(["query", str(out), "99", "0", "0"]) == 2
+    assert (
+        main(
+            [
+                "encode",
+                str(tmp_path / "v.npy"),
+                "--resolution",
+                "32",
+                "--method",
+                "SA",
+                "--encoding",
+                "svdag32",
+                "--out",
+                str(tmp_path / "x.tsvdag"),
+            ]
+        )
+        == 2
+    )

@@ -60,6 +60,27 @@ def _parser() -> argparse.ArgumentParser:
     _add_input_args(c)
     c.add_argument("--stats", help="write statistics as JSON")
 
+    e = sub.add_parser("encode", help="build a DAG and store it encoded in a .tsvdag file")
+    _add_input_args(e)
+    e.add_argument("--translation-level", type=int, default=0, help="translations up to this level (planned)")
+    e.add_argument(
+        "--encoding", default="tables+huffman", choices=("base", "tables", "tables+huffman", "svdag32", "ssvdag")
+    )
+    e.add_argument("--out", required=True, help="output FILE.tsvdag")
+    e.add_argument("--stats", help="write statistics as JSON")
+
+    i = sub.add_parser("info", help="header and per-level sizes of a .tsvdag file")
+    i.add_argument("file")
+    i.add_argument("--json", action="store_true", help="print JSON")
+
+    x = sub.add_parser("decode", help="decode a .tsvdag file to voxel coordinates")
+    x.add_argument("file")
+    x.add_argument("--out", required=True, help="output FILE.npy, int32 (N, 3)")
+
+    q = sub.add_parser("query", help="occupancy of one voxel, read straight from the encoded words")
+    q.add_argument("file")
+    q.add_argument("xyz", type=int, nargs=3, metavar=("X", "Y", "Z"))
+
     d = sub.add_parser("demo", help="build and verify the bundled default scene")
     d.add_argument("--scene", default=None, help="bundled scene name (default: gyroid)")
     d.add_argument("--resolution", type=int, default=256)
@@ -142,11 +163,121 @@ def _voxelize(args) -> None:
         print(f"{loaded.bricks.num_voxels:,} voxels -> {out}")
 
 
+def _encode(args) -> None:
+    from tsvdag.decoding import decode_encoded
+    from tsvdag.encoding import encode
+    from tsvdag.fileformat import write_tsvdag
+    from tsvdag.inputs import load_input
+    from tsvdag.methods import build_dag, make_group
+    from tsvdag.stats import peak_rss_mb
+
+    if args.translation_level:
+        raise TsvdagInputError("translations are not implemented yet: use --translation-level 0")
+    if args.encoding == "svdag32" and args.method != "svdag":
+        raise TsvdagInputError("--encoding svdag32 stores plain SVDAGs: use --method svdag")
+    custom = args.group_generators or args.group_elements
+    group = make_group(args.group_generators, args.group_elements) if custom or args.method == "group" else None
+    loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
+    timings = dict(loaded.timings_s)
+    t0 = time.perf_counter()
+    structure = build_dag(loaded.dag if loaded.dag is not None else loaded.bricks, args.method, group)
+    timings["build"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    enc = encode(structure, args.encoding)
+    timings["encode"] = time.perf_counter() - t0
+    order = getattr(getattr(structure, "group", None), "order", 1)
+    write_tsvdag(args.out, enc, method="group" if group is not None else args.method, group_order=order)
+    t0 = time.perf_counter()
+    ok = decode_encoded(enc).equals(loaded.bricks)
+    timings["verify"] = time.perf_counter() - t0
+    if not ok:
+        raise RuntimeError("encoded structure does not decode to the input voxels")  # a bug, not bad input
+    stats = {
+        "input": str(args.input),
+        "resolution": enc.resolution,
+        "num_voxels": loaded.bricks.num_voxels,
+        "method": args.method,
+        "encoding": args.encoding,
+        "levels": structure.level_counts(),
+        "size_bytes": {"encoded": enc.size_bytes},
+        "file_bytes": Path(args.out).stat().st_size,
+        "group_order": int(order),
+        "verified": ok,
+        "timings_s": timings,
+        "peak_rss_mb": peak_rss_mb(),
+    }
+    if args.stats:
+        Path(args.stats).write_text(json.dumps(stats, indent=2) + "\n")
+    if not args.quiet:
+        print(f"{args.method} / {args.encoding}: {enc.size_bytes:,} bytes -> {args.out} (verified)")
+
+
+def _info(args) -> None:
+    from tsvdag.fileformat import read_tsvdag
+
+    enc, meta = read_tsvdag(args.file)
+    levels = [
+        {
+            "level": 3 + i,
+            "nodes": int(lv.node_offsets.shape[0]),
+            "words": int(lv.words.shape[0]),
+            "table_entries": int(lv.table.shape[0]),
+            "bytes": 2 * int(lv.words.shape[0]) + 8 * int(lv.table.shape[0]),
+        }
+        for i, lv in enumerate(enc.levels)
+    ]
+    info = {
+        "file": args.file,
+        **{k: v for k, v in meta.items()},
+        "resolution": enc.resolution,
+        "encoding": enc.config,
+        "symmetry": enc.symmetry,
+        "axis": enc.axis,
+        "leaves": int(enc.leaves.shape[0]),
+        "leaf_bytes": 8 * int(enc.leaves.shape[0]),
+        "levels": levels,
+        "size_bytes": enc.size_bytes,
+    }
+    if args.json:
+        print(json.dumps(info, indent=2, default=str))
+        return
+    print(f"{args.file}: {enc.resolution}³ {info.get('method', '?')} / {enc.config}, {enc.size_bytes:,} bytes")
+    print(f"  level 2: {info['leaves']:,} leaves, {info['leaf_bytes']:,} bytes")
+    for lv in levels:
+        print(
+            f"  level {lv['level']}: {lv['nodes']:,} nodes, {lv['words']:,} words, "
+            f"{lv['table_entries']:,} table entries, {lv['bytes']:,} bytes"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "voxelize":
             _voxelize(args)
+            return 0
+        if args.command == "encode":
+            _encode(args)
+            return 0
+        if args.command == "info":
+            _info(args)
+            return 0
+        if args.command == "decode":
+            from tsvdag.decoding import decode_encoded
+            from tsvdag.fileformat import read_tsvdag
+
+            if not str(args.out).endswith(".npy"):
+                raise TsvdagInputError(f"{args.out}: output must end in .npy")
+            np.save(args.out, decode_encoded(read_tsvdag(args.file)[0]).to_voxels())
+            return 0
+        if args.command == "query":
+            from tsvdag.fileformat import read_tsvdag
+            from tsvdag.query import query
+
+            enc, _ = read_tsvdag(args.file)
+            if min(args.xyz) < 0 or max(args.xyz) >= enc.resolution:
+                raise TsvdagInputError(f"voxel {tuple(args.xyz)} lies outside the grid [0, {enc.resolution})³")
+            print(int(query(enc, np.array([args.xyz]), batch=64)[0]))
             return 0
         if args.command == "demo":
             from tsvdag.scenes import DEFAULT_SCENE
