@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import MESH_FILES, REFERENCE, need, shared_mesh
+
 from tsvdag import Bricks, build_dag, build_svdag, expand, read_svo, voxelize_mesh
 from tsvdag.decoding import decode_encoded
 from tsvdag.encoding import bit_width, encode
@@ -28,8 +28,8 @@ def test_bit_width_is_exact_at_powers_of_two():
 
 @pytest.mark.parametrize("scene,res", REFERENCE_FILES)
 def test_sizes_match_the_authors(scene, res, reference):
-    """Tables+Huffman and SVDAG32 sizes are exact; the base configuration is within the spread
-    that the open tie order of the authors' unstable sort leaves (measured <= 0.7 %)."""
+    """Every recorded size is reproduced byte for byte (ties replayed as the authors' std::sort
+    leaves them on their construction order)."""
     dag = read_svo(need(REFERENCE / f"{scene}_{res}.svo"))
     sizes = reference[scene][str(res)]["size_bytes"]
     assert encode(dag, "svdag32").size_bytes == sizes["svdag32"] == svdag32_bytes(dag)
@@ -40,8 +40,7 @@ def test_sizes_match_the_authors(scene, res, reference):
         if "tdag16_tables_huffman" in recorded:
             assert encode(built, "tables+huffman").size_bytes == recorded["tdag16_tables_huffman"], method
         if "tdag16_base" in recorded:
-            ours = encode(built, "base").size_bytes
-            assert abs(ours - recorded["tdag16_base"]) <= 0.0075 * recorded["tdag16_base"], method
+            assert encode(built, "base").size_bytes == recorded["tdag16_base"], method
 
 
 def _check_round_trip(structure, bricks, config, dense=None):

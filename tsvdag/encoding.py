@@ -23,9 +23,10 @@ values (zero frequencies included), frequencies counted over distinct pointers, 
 below the index: v = index<<code_bits | code.
 
 Before encoding, each level is ordered by descending reference count from the (already
-ordered) parent level, top-down; unreferenced items are dropped. Ties are broken by a fixed
-pseudo-random permutation of the input order: the authors use an unstable sort on hash-ordered
-items, which leaves tie order open (their sizes vary within about half a percent with it).
+ordered) parent level, top-down; unreferenced items are dropped. Ties matter (they move word
+offsets across 16-bit boundaries): we replay the authors' unstable ``std::sort`` on their
+construction order, so that sizes agree byte for byte (:func:`construction_order`,
+:mod:`tsvdag._stdsort`).
 
 Size = 2·words + 8·leaves + 8·table entries.
 
@@ -80,13 +81,27 @@ class Pointers:
     symmetry: bool
     axis: bool
     root_tid: int = 0
+    leaf_bytes: np.ndarray | None = None  # uint64 (n_2, 8): canonical 2³ byte of each octant
+    source_index: tuple[np.ndarray, ...] | None = None  # per level 2..N: input index of each item
+
+
+def _leaf_bytes(leaves: np.ndarray) -> np.ndarray:
+    return leaves.astype("<u8").view(np.uint8).reshape(-1, 8).astype(np.uint64)
 
 
 def pointers_of(structure) -> Pointers:
     """Adapt an SVDAG or a TransformDAG over a group of cube transforms."""
     if isinstance(structure, SVDAG):
         zeros = tuple(np.zeros(n.shape, np.int64) for n in structure.nodes)
-        return Pointers(structure.resolution, structure.leaves, structure.nodes, zeros, False, False)
+        return Pointers(
+            structure.resolution,
+            structure.leaves,
+            structure.nodes,
+            zeros,
+            False,
+            False,
+            leaf_bytes=_leaf_bytes(structure.leaves),
+        )
     group = structure.group
     if group.id_kind != "cube":
         raise TsvdagInputError(
@@ -97,6 +112,9 @@ def pointers_of(structure) -> Pointers:
     tids = tuple(
         np.where(c == EMPTY, 0, ids[t]) for c, t in zip(structure.child_item, structure.child_transform, strict=True)
     )
+    from search.bytes import byte_table
+
+    canonical = byte_table(group).canonical.astype(np.uint64)
     return Pointers(
         structure.resolution,
         structure.leaves,
@@ -105,6 +123,8 @@ def pointers_of(structure) -> Pointers:
         symmetry=bool(np.any(ids & 7)),
         axis=bool(np.any(ids >> 3)),
         root_tid=int(ids[structure.root_transform]),
+        leaf_bytes=canonical[_leaf_bytes(structure.leaves).astype(np.intp)],
+        source_index=structure.source_index,
     )
 
 
@@ -116,22 +136,62 @@ def _tie_break(n: int) -> np.ndarray:
     return z ^ (z >> np.uint64(31))
 
 
+def _hash_combine_rows(values: np.ndarray) -> np.ndarray:
+    """boost-style ``hash_combine`` over each row (std::hash of an integer is the integer):
+    uint64 (n, k) -> uint64 (n,), wrapping arithmetic as size_t does."""
+    u = np.uint64
+    seed = np.zeros(values.shape[0], u)
+    with np.errstate(over="ignore"):
+        for j in range(values.shape[1]):
+            seed ^= values[:, j] + u(0x9E3779B9) + (seed << u(6)) + (seed >> u(2))
+    return seed
+
+
+def construction_order(p: Pointers) -> list[np.ndarray]:
+    """Per level 2..N, the items in the order the authors' construction outputs them.
+
+    Their search clusters the items of a level by a hash of the sorted child pointers (canonical
+    2³ bytes for leaves, child handles for nodes, 0xFFFFFFFF for empty children) and numbers the
+    kept items in (hash, input index) order. Encoding sorts each level by reference count
+    *starting from this order*, so ties follow it."""
+    levels = [p.leaf_bytes] + list(p.child_item)
+    orders = []
+    handle = None
+    for li, rows in enumerate(levels):
+        if li == 0:
+            ptr = rows
+        else:
+            ptr = np.where(rows == EMPTY, np.uint64(0xFFFFFFFF), handle[np.maximum(rows, 0)].astype(np.uint64))
+        seeds = _hash_combine_rows(np.sort(ptr.astype(np.uint64), axis=1))
+        source = p.source_index[li] if p.source_index is not None else np.arange(rows.shape[0])
+        order = np.lexsort((source, seeds))
+        handle = np.empty(order.shape[0], np.int64)
+        handle[order] = np.arange(order.shape[0])
+        orders.append(order)
+    return orders
+
+
 def reference_order(p: Pointers) -> tuple[np.ndarray, list[np.ndarray]]:
     """Top-down reference-count order: (leaf order, node order per level 3..N-1 + [root]).
 
-    Each order lists the kept input items of a level, most referenced first."""
+    Each order lists the kept input items of a level, most referenced first; ties as the
+    authors' ``std::sort`` leaves them on their construction order (see :mod:`tsvdag._stdsort`)."""
+    from tsvdag._stdsort import std_sort_desc
+
     top = len(p.child_item)
-    orders: list[np.ndarray] = [np.zeros(0, np.int64)] * top
     if top == 0:
         return np.arange(p.leaves.shape[0]), []
+    built = construction_order(p)
+    orders: list[np.ndarray] = [np.zeros(0, np.int64)] * top
     orders[top - 1] = np.zeros(1, np.int64)
     leaf_order = None
     for li in range(top - 1, -1, -1):
         rows = p.child_item[li][orders[li]]
         n_child = p.leaves.shape[0] if li == 0 else p.child_item[li - 1].shape[0]
         refs = np.bincount(rows[rows != EMPTY], minlength=n_child)
-        used = np.flatnonzero(refs)
-        order = used[np.lexsort((_tie_break(n_child)[used], -refs[used]))]
+        start = built[li]
+        order = start[std_sort_desc(refs[start])]
+        order = order[refs[order] > 0]
         if li == 0:
             leaf_order = order
         else:

@@ -67,6 +67,8 @@ class TransformDAG:
         child_transform: tuple over levels 3..N of int32 (n_L, 8) group element indices.
         root_transform: element index of the root pointer.
         stabilizers: tuple over levels 2..N of :class:`Stabilizers`, the invariance of each item.
+        source_index: tuple over levels 2..N of int64 (n_L,): the index in the input SVDAG level of
+            each stored item (its class's first member), or None.
     """
 
     resolution: int
@@ -76,6 +78,7 @@ class TransformDAG:
     child_transform: tuple[np.ndarray, ...]
     root_transform: int
     stabilizers: tuple[Stabilizers, ...]
+    source_index: tuple[np.ndarray, ...] | None = None  # per level: input index of each stored item
 
     def level_counts(self) -> list[int]:
         """Items per level, index 0 = level 2, last = root level."""
@@ -112,6 +115,7 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
     else:
         leaves = canon.canon[:, 0]
     stabilizers = [canon.stabilizers()]
+    sources = [canon.first]
     items, transforms = [], []
     for rows in svdag.nodes:
         reps = cosets(canon)
@@ -129,9 +133,17 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
             items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
             transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
         stabilizers.append(canon.stabilizers())
+        sources.append(canon.first)
     root_transform = int(canon.transform[0])
     return TransformDAG(
-        svdag.resolution, group, leaves, tuple(items), tuple(transforms), root_transform, tuple(stabilizers)
+        svdag.resolution,
+        group,
+        leaves,
+        tuple(items),
+        tuple(transforms),
+        root_transform,
+        tuple(stabilizers),
+        tuple(sources) if keep_first else None,
     )
 
 

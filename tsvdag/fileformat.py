@@ -1,0 +1,422 @@
+"""The ``.tsvdag`` container: one :class:`~tsvdag.encoding.Encoded` structure on disk.
+
+Layout, little endian throughout; L = number of node levels = log2(resolution) - 2::
+
+    offset     size  field
+    0          8     magic b"TSVDAG\\0\\1"
+    8          4     u32 version = 1
+    12         4     u32 header size = 136 + 64·L (the payload starts here, 8-byte aligned)
+    16         4     u32 resolution, a power of two in 4..65536
+    20         1     u8  config: 0 base, 1 tables, 2 tables+huffman, 3 ssvdag, 4 svdag32
+    21         1     u8  flags: bit 0 symmetry (mirrors), bit 1 axis (permutations); others 0
+    22         1     u8  root transform id, 0..47, using only the flagged transform types
+    23         1     u8  method length m, 1..64
+    24         64    method: m printable ASCII bytes, then zeros ("SA", "svdag", "custom", ...)
+    88         4     u32 group order (>= 1)
+    92         4     u32 L
+    96         8     u64 leaf count S
+    104        8     u64 payload size P (the file is header size + P bytes)
+    112        16·K  section table, K = 1 + 4·L entries of (u64 offset, u64 length) in bytes,
+                     offsets relative to the payload start, in this order:
+                         leaves (u64 each), then per level 3 .. root, bottom-up: words (u16),
+                         node offsets (u64), table (u64), Huffman code lengths (u8)
+    112 + 16·K 4     u32 payload CRC32 (zlib.crc32 of the P payload bytes)
+    116 + 16·K 4     u32 header CRC32 (zlib.crc32 of all header bytes before it)
+
+The payload holds the sections in table order, each at the 8-byte aligned end of the one
+before (the first at 0), zero bytes in between, and P = the aligned end of the last one. The
+layout is canonical: a file that reads without error is rewritten byte for byte.
+
+Worked example: a 8³ grid holding voxel (0, 0, 0), method ``svdag``, config ``base``. One leaf
+``0x1``; one node level (L = 1) whose node is the header ``0x0001`` (octant 0 holds a 1-word
+pointer) and the pointer ``0`` (leaf 0): words ``[0x0001, 0x0000]``, node offsets ``[0]``.
+The header is 136 + 64 = 200 bytes: version 1, header size 200, resolution 8, config 0, flags
+0, root id 0, method ``5, b"svdag"``, group order 1, L = 1, S = 1, P = 24, sections (0, 8)
+leaves, (8, 4) words, (16, 8) node offsets, (24, 0) table, (24, 0) code lengths; the payload
+is ``01 00*7 | 01 00 00 00 | 00*4 | 00*8``. The file has 224 bytes.
+
+Edge cases: resolution 4 has no node levels (L = 0, a 136-byte header) and exactly one leaf,
+the root. An empty grid of resolution >= 8 has no leaves and a root node whose header is 0; the
+levels below the root then hold no nodes and no words. Tables are empty (length 0) except in
+``tables`` and ``tables+huffman``; code lengths are present only in ``tables+huffman``, one per
+type symbol (1, 6, 8 or 48 of them by the flags), each <= 16, forming a complete prefix code
+(a single symbol has length 0).
+
+The reader checks every field, offset and length before using it (so no count read from the
+file sizes an allocation: arrays are views of checked byte ranges), then the structure itself:
+nodes tile their level's words exactly, every pointer names a node of the level below (or a
+leaf), every table index exists and every transform id is valid. Any problem raises
+:class:`TsvdagInputError` with one line naming the file; a file that reads decodes without
+error.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from tsvdag.bricks import MAX_RESOLUTION, MIN_RESOLUTION, check_resolution, root_level
+from tsvdag.decoding import _read_pointers, _split
+from tsvdag.encoding import HUFFMAN_LIMIT, Encoded, EncodedLevel
+from tsvdag.errors import TsvdagInputError
+
+MAGIC = b"TSVDAG\0\1"
+VERSION = 1
+CONFIG_CODES = {"base": 0, "tables": 1, "tables+huffman": 2, "ssvdag": 3, "svdag32": 4}
+MAX_METHOD_BYTES = 64
+MAX_LEVELS = root_level(MAX_RESOLUTION) - 2
+NUM_TRANSFORMS = 48
+FLAG_SYMMETRY, FLAG_AXIS = 1, 2
+
+_FIXED = struct.Struct("<8sIIIBBBB64sIIQQ")  # magic .. payload size: 112 bytes
+_CRCS = struct.Struct("<II")
+_SECTION_KINDS = (("words", "<u2"), ("node offsets", "<u8"), ("table", "<u8"), ("code lengths", "u1"))
+_CONFIG_NAMES = {v: k for k, v in CONFIG_CODES.items()}
+
+
+def header_size(num_levels: int) -> int:
+    return _FIXED.size + 16 * (1 + 4 * num_levels) + _CRCS.size
+
+
+def _align(n: int) -> int:
+    return -(-n // 8) * 8
+
+
+def _sections(enc: Encoded) -> list[np.ndarray]:
+    out = [enc.leaves.astype("<u8")]
+    for lv in enc.levels:
+        out += [
+            lv.words.astype("<u2"),
+            lv.node_offsets.astype("<u8"),
+            lv.table.astype("<u8"),
+            lv.code_lengths.astype("u1"),
+        ]
+    return out
+
+
+def _pack(enc: Encoded, method: str, group_order: int) -> bytes:
+    """Serialise without any checks (tests use it to make well-sealed invalid files)."""
+    parts, entries, cursor = [], [], 0
+    for a in _sections(enc):
+        b = a.tobytes()
+        entries += [cursor, len(b)]
+        pad = _align(len(b)) - len(b)
+        parts += [b, bytes(pad)]
+        cursor += len(b) + pad
+    payload = b"".join(parts)
+    mb = method.encode("ascii", "replace")
+    flags = FLAG_SYMMETRY * bool(enc.symmetry) | FLAG_AXIS * bool(enc.axis)
+    head = _FIXED.pack(
+        MAGIC,
+        VERSION,
+        header_size(len(enc.levels)),
+        enc.resolution,
+        CONFIG_CODES[enc.config],
+        flags,
+        enc.root_tid,
+        len(mb),
+        mb,
+        group_order,
+        len(enc.levels),
+        enc.leaves.shape[0],
+        len(payload),
+    )
+    head += struct.pack(f"<{len(entries)}Q", *entries) + struct.pack("<I", zlib.crc32(payload))
+    return head + struct.pack("<I", zlib.crc32(head)) + payload
+
+
+def to_bytes(enc: Encoded, *, method: str, group_order: int, name: str = "<bytes>") -> bytes:
+    """The ``.tsvdag`` bytes of ``enc``; raises :class:`TsvdagInputError` for what no reader accepts."""
+    where = f"{name}: cannot write .tsvdag file"
+    if not isinstance(method, str) or not method.isascii() or not method.isprintable() or not method:
+        raise TsvdagInputError(f"{where}: method must be a non-empty printable ASCII string, got {method!r}")
+    if len(method) > MAX_METHOD_BYTES:
+        raise TsvdagInputError(f"{where}: method {method!r} is longer than {MAX_METHOD_BYTES} bytes")
+    if not isinstance(group_order, (int, np.integer)) or not 1 <= group_order < 2**32:
+        raise TsvdagInputError(f"{where}: group order must be an integer in 1..2^32-1, got {group_order!r}")
+    enc = _normalised(enc, where)
+    _check_structure(enc, where)
+    return _pack(enc, method, int(group_order))
+
+
+def write_tsvdag(path: str | Path, enc: Encoded, *, method: str, group_order: int) -> None:
+    """Write ``enc`` with its method name and group order as a ``.tsvdag`` file."""
+    data = to_bytes(enc, method=method, group_order=group_order, name=str(path))
+    try:
+        Path(path).write_bytes(data)
+    except OSError as e:
+        raise TsvdagInputError(f"{path}: cannot write file: {e.strerror}") from None
+
+
+def read_tsvdag(path: str | Path) -> tuple[Encoded, dict]:
+    """Read a ``.tsvdag`` file: (the structure, {"method": str, "group_order": int})."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as e:
+        raise TsvdagInputError(f"{path}: cannot read file: {e.strerror}") from None
+    return from_bytes(data, str(path))
+
+
+def from_bytes(data: bytes, name: str = "<bytes>") -> tuple[Encoded, dict]:
+    """Parse and fully validate ``.tsvdag`` bytes (see the module docstring)."""
+    bad = f"{name}: corrupt .tsvdag file"
+
+    def fail(msg: str) -> NoReturn:
+        raise TsvdagInputError(f"{bad}: {msg}")
+
+    data = bytes(data)
+    size = len(data)
+    if size >= len(MAGIC) and data[: len(MAGIC)] != MAGIC:
+        raise TsvdagInputError(f"{name}: not a .tsvdag file (wrong magic {data[:8]!r}, expected {MAGIC!r})")
+    if size < header_size(0):
+        raise TsvdagInputError(f"{name}: truncated .tsvdag file: {size} bytes, a header has at least {header_size(0)}")
+    (_, version, hsize, resolution, code, flags, root_tid, mlen, mbytes, group_order, nlev, nleaves, psize) = (
+        _FIXED.unpack_from(data)
+    )
+    if version != VERSION:
+        raise TsvdagInputError(f"{name}: unsupported .tsvdag version {version} (expected {VERSION})")
+    if nlev > MAX_LEVELS:
+        fail(f"{nlev} levels (at most {MAX_LEVELS})")
+    if hsize != header_size(nlev):
+        fail(f"header size {hsize} does not match {nlev} levels (expected {header_size(nlev)})")
+    if size < hsize:
+        raise TsvdagInputError(f"{name}: truncated .tsvdag file: the header needs {hsize} bytes, file has {size}")
+    payload_crc, header_crc = _CRCS.unpack_from(data, hsize - _CRCS.size)
+    if zlib.crc32(data[: hsize - 4]) != header_crc:
+        fail(f"header CRC mismatch (stored {header_crc:#010x}, computed {zlib.crc32(data[: hsize - 4]):#010x})")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION or resolution & (resolution - 1):
+        fail(f"resolution {resolution} is not a power of two in {MIN_RESOLUTION}..{MAX_RESOLUTION}")
+    if nlev != root_level(resolution) - 2:
+        fail(f"{nlev} levels, but resolution {resolution} has {root_level(resolution) - 2}")
+    if code not in _CONFIG_NAMES:
+        fail(f"unknown config code {code} (known: {', '.join(f'{v} {k}' for k, v in CONFIG_CODES.items())})")
+    if flags & ~(FLAG_SYMMETRY | FLAG_AXIS):
+        fail(f"unknown flag bits {flags:#04x}")
+    if root_tid >= NUM_TRANSFORMS:
+        fail(f"root transform id {root_tid} (expected 0..{NUM_TRANSFORMS - 1})")
+    if not 1 <= mlen <= MAX_METHOD_BYTES:
+        fail(f"method length {mlen} (expected 1..{MAX_METHOD_BYTES})")
+    method = mbytes[:mlen]
+    if not all(0x20 <= c < 0x7F for c in method):
+        fail(f"method name {method!r} is not printable ASCII")
+    if any(mbytes[mlen:]):
+        fail("non-zero bytes after the method name")
+    if group_order == 0:
+        fail("group order 0")
+    if psize != size - hsize:
+        what = "truncated .tsvdag file" if psize > size - hsize else "corrupt .tsvdag file"
+        raise TsvdagInputError(f"{name}: {what}: payload of {psize} bytes claimed, {size - hsize} present")
+    if zlib.crc32(data[hsize:]) != payload_crc:
+        fail(f"payload CRC mismatch (stored {payload_crc:#010x}, computed {zlib.crc32(data[hsize:]):#010x})")
+
+    entries = struct.unpack_from(f"<{2 * (1 + 4 * nlev)}Q", data, _FIXED.size)
+    kinds = [("leaves", "<u8")] + [(f"level {3 + i} {w}", dt) for i in range(nlev) for w, dt in _SECTION_KINDS]
+    arrays, cursor = [], 0
+    for k, (what, dt) in enumerate(kinds):
+        off, length = entries[2 * k], entries[2 * k + 1]
+        item = np.dtype(dt).itemsize
+        if off % 8:
+            fail(f"{what} section at payload offset {off} is not 8-byte aligned")
+        if length % item:
+            fail(f"{what} section of {length} bytes is not a multiple of {item}")
+        if off > psize or length > psize - off:
+            fail(f"{what} section ({off}, {length} bytes) runs past the {psize}-byte payload")
+        if off < cursor:
+            fail(f"{what} section at {off} overlaps the section before it (ending at {cursor})")
+        if off > _align(cursor):
+            fail(f"{what} section at {off} leaves a gap after the section before it (ending at {cursor})")
+        if any(data[hsize + cursor : hsize + off]):
+            fail(f"non-zero padding before the {what} section")
+        arrays.append(np.frombuffer(data, dt, length // item, hsize + off))
+        cursor = off + length
+    if _align(cursor) != psize:
+        fail(f"the sections end at {cursor}, but the payload has {psize} bytes")
+    if any(data[hsize + cursor :]):
+        fail("non-zero padding after the last section")
+    if arrays[0].shape[0] != nleaves:
+        fail(f"leaf count {nleaves} but the leaves section holds {arrays[0].shape[0]}")
+
+    for i, (w, o) in enumerate(zip(arrays[1::4], arrays[2::4], strict=True)):
+        if o.size and o.max() >= w.size:  # before int64 could wrap it
+            fail(f"level {3 + i}: node offset {o.max()} is not below the level's {w.size} words")
+    levels = tuple(
+        EncodedLevel(w.astype(np.uint16), o.astype(np.int64), t.astype(np.uint64), c.astype(np.int64))
+        for w, o, t, c in zip(*[iter(arrays[1:])] * 4, strict=True)
+    )
+    enc = Encoded(
+        resolution,
+        _CONFIG_NAMES[code],
+        bool(flags & FLAG_SYMMETRY),
+        bool(flags & FLAG_AXIS),
+        root_tid,
+        arrays[0].astype(np.uint64),
+        levels,
+    )
+    _check_structure(enc, bad)
+    return enc, {"method": method.decode("ascii"), "group_order": group_order}
+
+
+def _as_array(a, dtype, hi: int | None, what: str, where: str) -> np.ndarray:
+    a = np.asarray(a)
+    if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
+        raise TsvdagInputError(f"{where}: {what} must be a 1-D integer array, got shape {a.shape} dtype {a.dtype}")
+    if a.size and (a.min() < 0 or (hi is not None and a.max() > hi)):
+        raise TsvdagInputError(f"{where}: {what} values must lie in 0..{hi if hi is not None else '2^64-1'}")
+    return a.astype(dtype)
+
+
+def _normalised(enc: Encoded, where: str) -> Encoded:
+    """``enc`` with canonical dtypes, after the checks a serialisation needs."""
+    if enc.config not in CONFIG_CODES:
+        raise TsvdagInputError(f"{where}: unknown config {enc.config!r}")
+    try:
+        res = check_resolution(enc.resolution)
+    except TsvdagInputError as e:
+        raise TsvdagInputError(f"{where}: {e}") from None
+    if len(enc.levels) != root_level(res) - 2:
+        raise TsvdagInputError(f"{where}: {len(enc.levels)} levels, but resolution {res} has {root_level(res) - 2}")
+    if not isinstance(enc.root_tid, (int, np.integer)) or not 0 <= enc.root_tid < NUM_TRANSFORMS:
+        raise TsvdagInputError(f"{where}: root transform id {enc.root_tid!r} (expected 0..{NUM_TRANSFORMS - 1})")
+    levels = []
+    for lv, level in enumerate(enc.levels, start=3):
+        levels.append(
+            EncodedLevel(
+                _as_array(level.words, np.uint16, 0xFFFF, f"level {lv} words", where),
+                _as_array(level.node_offsets, np.int64, None, f"level {lv} node offsets", where),
+                _as_array(level.table, np.uint64, None, f"level {lv} table", where),
+                _as_array(level.code_lengths, np.int64, 255, f"level {lv} code lengths", where),
+            )
+        )
+    return Encoded(
+        res,
+        enc.config,
+        bool(enc.symmetry),
+        bool(enc.axis),
+        int(enc.root_tid),
+        _as_array(enc.leaves, np.uint64, None, "leaves", where),
+        tuple(levels),
+    )
+
+
+def _tid_ok(tid: np.ndarray, enc: Encoded) -> np.ndarray:
+    """Which cube transform ids are valid and use only the structure's transform types."""
+    ok = (tid >= 0) & (tid < NUM_TRANSFORMS)
+    if not enc.symmetry:
+        ok &= (tid & 7) == 0
+    if not enc.axis:
+        ok &= (tid >> 3) == 0
+    return ok
+
+
+def _check_structure(enc: Encoded, where: str) -> None:
+    """Raise unless ``enc`` (canonical dtypes) decodes without error, reading only what it holds."""
+
+    def fail(msg: str) -> NoReturn:
+        raise TsvdagInputError(f"{where}: {msg}")
+
+    if enc.config == "ssvdag" and enc.axis:
+        fail("the ssvdag config stores no axis permutations, but the axis flag is set")
+    if enc.config == "svdag32" and (enc.symmetry or enc.axis):
+        fail("the svdag32 config stores no transforms, but a transform flag is set")
+    if not _tid_ok(np.array([enc.root_tid]), enc)[0]:
+        fail(f"root transform id {enc.root_tid} uses a transform type the flags leave off")
+    if not enc.levels and enc.leaves.shape[0] != 1:
+        fail(f"resolution 4 holds {enc.leaves.shape[0]} leaves (expected 1, the root)")
+    if enc.levels and enc.levels[-1].node_offsets.shape[0] != 1:
+        fail(f"the root level holds {enc.levels[-1].node_offsets.shape[0]} nodes (expected 1)")
+    for li, level in enumerate(enc.levels):
+        _check_level(enc, li, level, fail)
+
+
+def _check_level(enc: Encoded, li: int, level: EncodedLevel, fail) -> None:
+    lv, svdag32 = li + 3, enc.config == "svdag32"
+    words, off, table, lengths = level.words, level.node_offsets, level.table, level.code_lengths
+    nw, n, ne = words.shape[0], off.shape[0], table.shape[0]
+    if enc.config not in ("tables", "tables+huffman") and ne:
+        fail(f"level {lv} has {ne} table entries, but the {enc.config} config has no tables")
+    if enc.config == "tables+huffman":
+        _check_code_lengths(enc, lv, lengths, fail)
+    elif lengths.size:
+        fail(f"level {lv} has {lengths.size} Huffman code lengths, but the config is {enc.config}")
+    if n == 0:
+        if nw:
+            fail(f"level {lv} has {nw} words but no nodes")
+        return
+    if off[0] != 0:
+        fail(f"level {lv}: the first node is at word {off[0]}, expected 0")
+    step = np.diff(off)
+    if (step <= 0).any():
+        i = int(np.argmax(step <= 0))
+        fail(f"level {lv}: node offsets are not strictly increasing ({off[i]}, then {off[i + 1]})")
+    if off[-1] >= nw:
+        fail(f"level {lv}: node offset {off[-1]} is not below the level's {nw} words")
+    header = words[off].astype(np.int64)
+    if svdag32:
+        if (header > 0xFF).any():
+            fail(f"level {lv}: an svdag32 child mask has bits above octant 7")
+        size = 2 + 2 * ((header[:, None] >> np.arange(8)) & 1).sum(axis=1)
+    else:
+        size = 1 + ((header[:, None] >> (2 * np.arange(8))) & 3).sum(axis=1)
+    end = off + size
+    gaps = end[:-1] != off[1:]
+    if gaps.any():
+        i = int(np.argmax(gaps))
+        fail(f"level {lv}: the node at word {off[i]} ends at word {end[i]}, but the next starts at {off[i + 1]}")
+    if end[-1] != nw:
+        fail(f"level {lv}: the last node ends at word {end[-1]}, but the level has {nw} words")
+    if svdag32 and words[off + 1].any():
+        fail(f"level {lv}: the high word of an svdag32 child mask is not zero")
+
+    inst, slot, value, nwords = _read_pointers(level, off, svdag32)
+
+    def where(i: int) -> str:
+        return f"level {lv}: node at word {off[inst[i]]}, octant {slot[i]}"
+
+    if enc.config in ("tables", "tables+huffman") and value.size:
+        t_idx = np.where(nwords == 1, value, value >> 1)
+        wrong = ((nwords == 1) | ((value & 1) == 1)) & (t_idx >= ne)
+        if wrong.any():
+            i = int(np.argmax(wrong))
+            fail(f"{where(i)}: table entry {t_idx[i]} of {ne}")
+    index, tid = _split(enc, level, value, nwords)
+    if svdag32 and li > 0:
+        index = index * 2  # uint32 offsets -> uint16 words
+    if li == 0:
+        ok = (index >= 0) & (index < enc.leaves.shape[0])
+        target = f"leaf {{}} of {enc.leaves.shape[0]}"
+    else:
+        below = enc.levels[li - 1].node_offsets
+        pos = np.minimum(np.searchsorted(below, index), max(below.shape[0] - 1, 0))
+        ok = (index >= 0) & (below[pos] == index) if below.size else np.zeros(index.shape, bool)
+        target = f"word {{}}, where no node of level {lv - 1} starts"
+    if not ok.all():
+        i = int(np.argmin(ok))
+        fail(f"{where(i)}: points to {target.format(index[i])}")
+    good = _tid_ok(tid, enc)
+    if not good.all():
+        i = int(np.argmin(good))
+        fail(f"{where(i)}: transform id {tid[i]} is invalid or uses a transform type the flags leave off")
+
+
+def _check_code_lengths(enc: Encoded, lv: int, lengths: np.ndarray, fail) -> None:
+    k = (6 if enc.axis else 1) * (8 if enc.symmetry else 1)
+    if lengths.shape[0] != k:
+        fail(f"level {lv} has {lengths.shape[0]} Huffman code lengths, expected {k} (one per transform type)")
+    if k == 1:
+        if lengths[0] != 0:
+            fail(f"level {lv}: a single transform type needs code length 0, got {lengths[0]}")
+        return
+    if lengths.max() > HUFFMAN_LIMIT:
+        fail(f"level {lv}: Huffman code length {lengths.max()} exceeds {HUFFMAN_LIMIT}")
+    if lengths.min() < 1:
+        fail(f"level {lv}: transform type {int(np.argmin(lengths))} has no Huffman code")
+    kraft = int((1 << (HUFFMAN_LIMIT - lengths)).sum())
+    if kraft != 1 << HUFFMAN_LIMIT:
+        fail(
+            f"level {lv}: Huffman code lengths do not form a complete prefix code "
+            f"(Kraft sum {kraft}/{1 << HUFFMAN_LIMIT})"
+        )
