@@ -97,7 +97,7 @@ def test_encode_info_decode_query(tmp_path, capsys):
         ]
         assert main(argv) == 0
         stats = json.loads((tmp_path / "e.json").read_text())
-        assert stats["verified"] and stats["size_bytes"]["encoded"] > 0
+        assert stats["verified"] and stats["size_bytes"]["encoded"] > 0 and "svdag32" in stats["size_bytes"]
         assert main(["info", str(out), "--json"]) == 0
         info = json.loads(capsys.readouterr().out)
         assert info["encoding"] == encoding and info["resolution"] == 32

@@ -164,12 +164,13 @@ def _voxelize(args) -> None:
 
 
 def _encode(args) -> None:
+    from tsvdag.dag import build_svdag
     from tsvdag.decoding import decode_encoded
     from tsvdag.encoding import encode
     from tsvdag.fileformat import write_tsvdag
     from tsvdag.inputs import load_input
     from tsvdag.methods import build_dag, make_group
-    from tsvdag.stats import peak_rss_mb
+    from tsvdag.stats import encoded_sizes, peak_rss_mb, structure_stats
 
     if args.translation_level:
         raise TsvdagInputError("translations are not implemented yet: use --translation-level 0")
@@ -192,6 +193,9 @@ def _encode(args) -> None:
     timings["verify"] = time.perf_counter() - t0
     if not ok:
         raise RuntimeError("encoded structure does not decode to the input voxels")  # a bug, not bad input
+    sizes = structure_stats(loaded.bricks, build_svdag(loaded.bricks))["size_bytes"]
+    sizes.update(encoded_sizes(structure))
+    sizes["encoded"] = enc.size_bytes
     stats = {
         "input": str(args.input),
         "resolution": enc.resolution,
@@ -199,7 +203,7 @@ def _encode(args) -> None:
         "method": args.method,
         "encoding": args.encoding,
         "levels": structure.level_counts(),
-        "size_bytes": {"encoded": enc.size_bytes},
+        "size_bytes": sizes,
         "file_bytes": Path(args.out).stat().st_size,
         "group_order": int(order),
         "verified": ok,
