@@ -83,6 +83,8 @@ def rebase_to_first(group, canon: LevelCanon) -> LevelCanon:
     A member x = T_x(K) and the first x_f = T_f(K) give x = (T_x∘T_f⁻¹)(x_f), and
     Stab(x_f) = T_f·Stab(K)·T_f⁻¹.
     """
+    if canon.first.shape[0] == 0:
+        return canon
     table, inv = group.table, group.inverse
     t_first = canon.transform[canon.first]
     transform = table[canon.transform, inv[t_first[canon.item]]].astype(np.int32)
@@ -112,6 +114,23 @@ def _stabilizers(group, alive: np.ndarray, g_star: np.ndarray) -> np.ndarray:
     return np.take_along_axis(alive, index, axis=1)
 
 
+def empty_level(group, width: int, dtype) -> LevelCanon:
+    """The canonical forms of a level with no items (an empty grid). One trivial stabilizer is
+    kept so that parents can still index a coset table."""
+    identity_only = np.zeros((1, group.order), bool)
+    identity_only[0, 0] = True
+    e = np.zeros(0, np.int32)
+    return LevelCanon(
+        item=e,
+        canon=np.zeros((0, width), dtype),
+        transform=e,
+        stab_id=e,
+        stabs=identity_only,
+        first=np.zeros(0, np.int64),
+        stab_sets=(np.zeros(1, np.int32),),
+    )
+
+
 def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray) -> LevelCanon:
     """Number canonical forms (rows of any dtype) and collect their stabilizers."""
     rows = np.ascontiguousarray(canon_rows)
@@ -134,6 +153,8 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
 
 def canonicalise_leaves(group, leaves: np.ndarray) -> LevelCanon:
     """Canonical forms of 4³ leaves (uint64 (n,)): the smallest of their |G| images."""
+    if leaves.shape[0] == 0:
+        return empty_level(group, 1, np.uint64)
     images = group.leaf_images(leaves)  # (n, |G|) uint64
     g_star = images.argmin(axis=1)
     best = images[np.arange(images.shape[0]), g_star]
@@ -197,6 +218,8 @@ def canonicalise_nodes(
     reps: int32 (S, |G|) coset representatives of the child level's stabilizers.
     """
     n = child_item.shape[0]
+    if n == 0:
+        return empty_level(group, 16, np.int32)
     order = group.order
     inv_perms = np.argsort(group.perms, axis=1).astype(np.int32)
     compose = jnp.asarray(group.table, dtype=jnp.int32)

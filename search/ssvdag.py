@@ -87,6 +87,9 @@ def _match_level(keys: np.ndarray, extended: bool):
     every item (numbered by first occurrence), the stored mirror t, the indices of the
     representatives, and their stabilizer bits bool (m, 8)."""
     n = keys.shape[0]
+    if n == 0:
+        e = np.zeros(0, np.int64)
+        return e, e, e, np.zeros((0, 8), bool)
     flat = np.ascontiguousarray(keys).reshape(n * 8, -1)
     row = flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).ravel()
     _, key_id = np.unique(row, return_inverse=True)
@@ -125,10 +128,11 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
     items, transforms = [], []
     for rows in svdag.nodes:
         empty = rows == EMPTY
-        safe = np.where(empty, 0, rows)
-        ptr = np.where(empty, EMPTY, handle[safe]).astype(np.int64)
-        t = np.where(empty, 0, mirror[safe]).astype(np.int64)
-        tracked = np.where(empty[..., None], True, stab[np.maximum(ptr, 0)])
+        safe = np.where(empty, -1, rows)  # -1 reads the padding: a level may have no items
+        ptr = np.where(empty, EMPTY, np.append(handle, 0)[safe]).astype(np.int64)
+        t = np.where(empty, 0, np.append(mirror, 0)[safe]).astype(np.int64)
+        padded_stab = np.concatenate([stab, np.ones((1, 8), bool)])
+        tracked = np.where(empty[..., None], True, padded_stab[np.where(empty, -1, ptr)])
         handle, mirror, reps, stab = _match_level(_mirror_keys(ptr, t, tracked), extended)
         items.append(ptr[reps].astype(np.int32))
         transforms.append(t[reps].astype(np.int32))

@@ -28,7 +28,7 @@ from functools import cache, lru_cache
 import numpy as np
 
 from groups import lehmer_rank as _lehmer_rank_slow
-from search.canonical import LevelCanon
+from search.canonical import LevelCanon, empty_level
 
 ORDER = 40320
 BATCH_PAIRS = 1 << 18  # (item, candidate) pairs per batch
@@ -153,6 +153,8 @@ def canonicalise_leaves_symmetric(group, leaves: np.ndarray) -> LevelCanon:
     """Canonical 4³ leaves under all 8! permutations: the image with the smallest bytes in
     position order, which has byte popcounts ascending. Returns LevelCanon with uint64 canon."""
     n = leaves.shape[0]
+    if n == 0:
+        return empty_level(group, 1, np.uint64)
     b = leaves.astype("<u8").view(np.uint8).reshape(n, 8)
     bits = np.unpackbits(b[:, :, None], axis=2, bitorder="little").astype(bool)  # (n, 8 bytes, 8 bits)
     pop = bits.sum(axis=2)
@@ -220,6 +222,8 @@ def canonicalise_nodes_symmetric(group, child_item, child_transform, child_stab,
     child_item: int32 (n, 8) (-1 = empty); child_transform: int32 (n, 8) ranks; child_stab:
     int32 (n, 8); reps: int32 (s, 40320) coset representatives of the child level."""
     n = child_item.shape[0]
+    if n == 0:
+        return empty_level(group, 16, np.int32)
     perms = group.perms
     order = np.argsort(child_item, axis=1, kind="stable")
     sigma0 = np.argsort(order, axis=1).astype(np.int8)

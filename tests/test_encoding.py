@@ -5,6 +5,7 @@ import pytest
 from conftest import MESH_FILES, REFERENCE, need, shared_mesh
 
 from tsvdag import Bricks, build_dag, build_svdag, expand, read_svo, voxelize_mesh
+from tsvdag import decode as tsvdag_decode
 from tsvdag.decoding import decode_encoded
 from tsvdag.encoding import bit_width, encode
 from tsvdag.query import query, to_device
@@ -80,3 +81,20 @@ def test_degenerate_grids(res):
             for config in ("base", "tables", "tables+huffman"):
                 _check_round_trip(built, bricks, config, grid)
     assert expand(build_svdag(Bricks.from_dense(np.ones((8,) * 3, bool)))).num_voxels == 512
+
+
+@pytest.mark.parametrize("res", [4, 8, 16, 64])
+def test_empty_grids_every_method_and_config(res):
+    bricks = Bricks.empty(res)
+    for method in ("svdag", "S", "A", "SA", "all", "ssvdag", "ssvdag-original"):
+        built = build_dag(bricks, method)
+        assert tsvdag_decode(built).equals(bricks), method
+        if method == "all":
+            continue
+        configs = ["base", "tables", "tables+huffman"] + (
+            ["ssvdag"] if method in ("S", "ssvdag", "ssvdag-original") else []
+        )
+        for config in configs + (["svdag32"] if method == "svdag" else []):
+            enc = encode(built, config)
+            assert decode_encoded(enc).equals(bricks), (method, config)
+            assert not query(enc, np.array([[0, 0, 0], [res - 1] * 3]), batch=64).any()

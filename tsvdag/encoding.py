@@ -161,7 +161,10 @@ def construction_order(p: Pointers) -> list[np.ndarray]:
         if li == 0:
             ptr = rows
         else:
-            ptr = np.where(rows == EMPTY, np.uint64(0xFFFFFFFF), handle[np.maximum(rows, 0)].astype(np.uint64))
+            padded = np.append(handle, 0)  # a level with no items still has empty children above it
+            ptr = np.where(
+                rows == EMPTY, np.uint64(0xFFFFFFFF), padded[np.where(rows == EMPTY, -1, rows)].astype(np.uint64)
+            )
         seeds = _hash_combine_rows(np.sort(ptr.astype(np.uint64), axis=1))
         source = p.source_index[li] if p.source_index is not None else np.arange(rows.shape[0])
         order = np.lexsort((source, seeds))
@@ -346,7 +349,7 @@ def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -
     mask (two words) instead of the 2-bit codes."""
     head = 2 if svdag32 else 1
     node_words = head + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
-    offsets = np.concatenate([[0], np.cumsum(node_words)[:-1]]).astype(np.int64)
+    offsets = (np.cumsum(node_words) - node_words).astype(np.int64)
     words = np.zeros(int(node_words.sum()), np.uint16)
     header = np.zeros(n_nodes, np.int64)
     np.add.at(header, slot_node, (1 << slot) if svdag32 else nwords << (2 * slot))

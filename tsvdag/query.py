@@ -75,7 +75,7 @@ def to_device(enc: Encoded) -> DeviceEncoding:
         h_bits.append(bits if enc.config == "tables+huffman" else 0)
         total += sym.shape[0]
     cube = named_group("SA")
-    leaves = enc.leaves.astype(np.uint64)
+    leaves = np.append(enc.leaves.astype(np.uint64), np.uint64(0))  # a zero leaf pads empty grids
     return DeviceEncoding(
         words=jnp.asarray(words),
         level_base=jnp.asarray(level_base),

@@ -120,10 +120,10 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
     for rows in svdag.nodes:
         reps = cosets(canon)
         empty = rows == EMPTY
-        safe = np.where(empty, 0, rows)
-        c_item = np.where(empty, EMPTY, canon.item[safe]).astype(np.int32)
-        c_stab = np.where(empty, 0, canon.stab_id[np.maximum(c_item, 0)]).astype(np.int32)
-        c_t = np.where(empty, 0, reps[c_stab, canon.transform[safe]]).astype(np.int32)
+        safe = np.where(empty, -1, rows)  # -1 reads the zero padding: a level may have no items
+        c_item = np.where(empty, EMPTY, np.append(canon.item, 0)[safe]).astype(np.int32)
+        c_stab = np.where(empty, 0, np.append(canon.stab_id, 0)[np.where(empty, -1, c_item)]).astype(np.int32)
+        c_t = np.where(empty, 0, reps[c_stab, np.append(canon.transform, 0)[safe]]).astype(np.int32)
         canon = nodes_fn(group, c_item, c_t, c_stab, reps)
         if keep_first:
             canon = canonical.rebase_to_first(group, canon)
