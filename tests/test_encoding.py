@@ -8,6 +8,7 @@ from tsvdag import Bricks, build_dag, build_svdag, expand, read_svo, voxelize_me
 from tsvdag import decode as tsvdag_decode
 from tsvdag.decoding import decode_encoded
 from tsvdag.encoding import bit_width, encode
+from tsvdag.fileformat import read_tsvdag, write_tsvdag
 from tsvdag.query import query, to_device
 from tsvdag.stats import svdag32_bytes
 
@@ -19,6 +20,7 @@ CONFIGS_OF = {
     "ssvdag-original": ["ssvdag"],
     "A": ["base", "tables+huffman"],
     "SA": ["base", "tables", "tables+huffman"],
+    "all": ["base", "tables", "tables+huffman"],
 }
 
 
@@ -44,8 +46,11 @@ def test_sizes_match_the_authors(scene, res, reference):
             assert encode(built, "base").size_bytes == recorded["tdag16_base"], method
 
 
-def _check_round_trip(structure, bricks, config, dense=None):
+def _check_round_trip(structure, bricks, config, dense=None, path=None):
     enc = encode(structure, config)
+    if path is not None:  # through the file format
+        write_tsvdag(path, enc, method="test", group_order=getattr(getattr(structure, "group", None), "order", 1))
+        enc = read_tsvdag(path)[0]
     assert decode_encoded(enc).equals(bricks), config
     voxels = bricks.to_voxels()
     device = to_device(enc)
@@ -59,7 +64,7 @@ def _check_round_trip(structure, bricks, config, dense=None):
 
 @pytest.mark.parametrize("name", sorted(MESH_FILES))
 @pytest.mark.parametrize("res", [256, 512])
-def test_round_trip_every_method_and_config(name, res):
+def test_round_trip_every_method_and_config(name, res, tmp_path):
     v, f = shared_mesh(name)
     bricks = voxelize_mesh(v, f, res)
     dense = bricks.to_dense()
@@ -67,7 +72,7 @@ def test_round_trip_every_method_and_config(name, res):
     for method, configs in CONFIGS_OF.items():
         built = svdag if method == "svdag" else build_dag(svdag, method)
         for config in configs:
-            _check_round_trip(built, bricks, config, dense)
+            _check_round_trip(built, bricks, config, dense, tmp_path / "x.tsvdag")
 
 
 @pytest.mark.parametrize("res", [4, 8, 64])

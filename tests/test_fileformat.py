@@ -354,7 +354,7 @@ def corrupted_files(seed: int = 20250101) -> list[tuple[str, bytes]]:
             ("header size", 12, "<I", [0, 135, hs - 64, hs + 64, 2**32 - 1]),
             ("resolution", 16, "<I", [0, 2, 3, 12, 2 ** (nlev + 3), 2**17, 2**31, 2**32 - 1]),
             ("config", 20, "B", [5, 6, 128, 255]),
-            ("flags", 21, "B", [4, 8, 128, 255]),
+            ("flags", 21, "B", [8, 16, 128, 255, 5, 6]),
             ("root id", 22, "B", [48, 63, 255]),
             ("method length", 23, "B", [0, 65, 200, 255]),
             ("method byte", 24, "B", [0x00, 0x01, 0x0A, 0x7F, 0x80, 0xFF]),

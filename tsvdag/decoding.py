@@ -47,6 +47,10 @@ def _split(enc: Encoded, level: EncodedLevel, value: np.ndarray, nwords: np.ndar
         e = value >> 1
         e[in_table] = level.table[t_idx[in_table]].astype(np.int64)
     tid = np.zeros(e.shape, np.int64)
+    if enc.perm8 and enc.config != "tables+huffman":
+        has = (e & 1) == 1
+        e = e >> 1
+        return np.where(has, e >> 16, e), np.where(has, e & 0xFFFF, 0)
     if enc.config == "tables+huffman":
         from tsvdag.huffman import canonical_codes, decode_table
 
@@ -56,6 +60,8 @@ def _split(enc: Encoded, level: EncodedLevel, value: np.ndarray, nwords: np.ndar
             low = e & ((1 << int(lengths.max())) - 1)
             sym, nbits = symbol[low].astype(np.int64), length[low].astype(np.int64)
             e = e >> nbits
+            if enc.perm8:
+                return e, sym
             if enc.symmetry:
                 tid |= sym & 7
                 sym = sym >> 3
@@ -79,7 +85,7 @@ def decode_encoded(enc: Encoded) -> Bricks:
     from groups import named_group
     from search.transform_ops import transform_leaves
 
-    cube = named_group("SA")  # element index == cube transform id
+    cube = named_group("all" if enc.perm8 else "SA")  # element index == transform id (cube id / rank)
     keys = np.zeros(1, np.uint64)
     offsets = np.zeros(1, np.int64)
     acc = np.array([enc.root_tid], np.int64)

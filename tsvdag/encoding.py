@@ -82,6 +82,7 @@ class Pointers:
     axis: bool
     root_tid: int = 0
     leaf_bytes: np.ndarray | None = None  # uint64 (n_2, 8): canonical 2³ byte of each octant
+    perm8: bool = False  # transforms are any of the 8! octant permutations, ids = Lehmer ranks
     source_index: tuple[np.ndarray, ...] | None = None  # per level 2..N: input index of each item
 
 
@@ -103,10 +104,12 @@ def pointers_of(structure) -> Pointers:
             leaf_bytes=_leaf_bytes(structure.leaves),
         )
     group = structure.group
+    if group.id_kind == "lehmer" and group.n == 8:
+        return _perm8_pointers(structure)
     if group.id_kind != "cube":
         raise TsvdagInputError(
-            f"the 16-bit encoding stores cube transforms (mirrors and axis permutations); group "
-            f"{group.name!r} of order {group.order} has other elements"
+            f"the 16-bit encoding stores cube transforms or octant permutations; group {group.name!r} "
+            f"of order {group.order} is neither"
         )
     ids = group.ids.astype(np.int64)
     tids = tuple(
@@ -125,6 +128,42 @@ def pointers_of(structure) -> Pointers:
         root_tid=int(ids[structure.root_transform]),
         leaf_bytes=canonical[_leaf_bytes(structure.leaves).astype(np.intp)],
         source_index=structure.source_index,
+    )
+
+
+def _perm8_pointers(structure) -> Pointers:
+    """Pointers of a DAG over octant permutations (ids = Lehmer ranks, 16 bits). The root is
+    stored already transformed so that the root id is always the identity."""
+    from search.bytes import byte_table
+    from search.transform_ops import transform_leaves
+
+    group = structure.group
+    ranks = group.ids.astype(np.int64)
+    items = list(structure.child_item)
+    trans = [np.asarray(t, np.int64) for t in structure.child_transform]
+    leaves = structure.leaves
+    g = int(structure.root_transform)
+    if g and items:  # slot π(i) of the root takes (c_i, π∘T_i)
+        row, t = items[-1][0], trans[-1][0]
+        new_row = np.full(8, EMPTY, np.int32)
+        new_t = np.zeros(8, np.int64)
+        new_row[group.perms[g].astype(np.int64)] = row
+        new_t[group.perms[g].astype(np.int64)] = group.compose(np.full(8, g), t)
+        items[-1], trans[-1] = new_row[None], new_t[None]
+    elif g:
+        leaves = transform_leaves(group, leaves, np.array([g]))
+    tids = tuple(np.where(c == EMPTY, 0, ranks[t]) for c, t in zip(items, trans, strict=True))
+    canonical = byte_table(group).canonical.astype(np.uint64)
+    return Pointers(
+        structure.resolution,
+        leaves,
+        tuple(items),
+        tids,
+        symmetry=False,
+        axis=False,
+        root_tid=0,
+        leaf_bytes=canonical[_leaf_bytes(leaves).astype(np.intp)],
+        perm8=True,
     )
 
 
@@ -225,6 +264,7 @@ class Encoded:
     root_tid: int
     leaves: np.ndarray
     levels: tuple[EncodedLevel, ...]
+    perm8: bool = False  # transform ids are Lehmer ranks of octant permutations (method "all")
 
     @property
     def size_bytes(self) -> int:
@@ -233,8 +273,10 @@ class Encoded:
         return 2 * words + 8 * int(self.leaves.shape[0]) + 8 * entries
 
 
-def _type_symbols(tid: np.ndarray, symmetry: bool, axis: bool) -> tuple[np.ndarray, int]:
+def _type_symbols(tid: np.ndarray, symmetry: bool, axis: bool, perm8: bool = False) -> tuple[np.ndarray, int]:
     """Huffman symbol of each pointer type and the alphabet size (all values, DESIGN §5)."""
+    if perm8:
+        return tid.astype(np.int64), 40320
     s = np.zeros(tid.shape, np.int64)
     k = 1
     if axis:
@@ -252,6 +294,9 @@ def _values(index, tid, p: Pointers, config: str, lengths_codes=None) -> np.ndar
             return v
         sym, (lengths, codes) = lengths_codes
         return (v << lengths[sym]) | codes[sym].astype(np.int64)
+    if p.perm8:  # a 16-bit Lehmer rank instead of perm and mirror bits
+        has = tid != 0
+        return (np.where(has, (v << 16) | tid, v) << 1) | has
     if not (p.symmetry or p.axis):
         return v
     has = tid != 0
@@ -278,6 +323,10 @@ def encode(structure, config: str = "base") -> Encoded:
     if config not in CONFIGS:
         raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
     p = pointers_of(structure)
+    if config in ("ssvdag", "svdag32") and p.perm8:
+        raise TsvdagInputError(
+            f"the {config} encoding cannot store octant permutations: use base, tables or tables+huffman"
+        )
     if config == "ssvdag" and p.axis:
         raise TsvdagInputError("the SSVDAG encoding stores mirrors only: use a mirror-only method (S, ssvdag)")
     leaf_order, orders = reference_order(p)
@@ -307,14 +356,14 @@ def encode(structure, config: str = "base") -> Encoded:
             table = np.zeros(0, np.uint64)
         else:
             # distinct pointers of the level by (index, transform), counted over slots
-            key = (index << 6) | tid
+            key = (index << 16) | tid
             uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
-            u_index, u_tid = uniq >> 6, uniq & 63
+            u_index, u_tid = uniq >> 16, uniq & 0xFFFF
             lc = None
             if config == "tables+huffman":
                 from tsvdag.huffman import canonical_codes, code_lengths
 
-                sym, k = _type_symbols(u_tid, p.symmetry, p.axis)
+                sym, k = _type_symbols(u_tid, p.symmetry, p.axis, p.perm8)
                 lengths = code_lengths(np.bincount(sym, minlength=k), HUFFMAN_LIMIT).astype(np.int64)
                 lc = (sym, (lengths, canonical_codes(lengths)))
             e = _values(u_index, u_tid, p, config, lc)
@@ -338,7 +387,7 @@ def encode(structure, config: str = "base") -> Encoded:
         levels.append(EncodedLevel(words, offsets, table, lengths))
         child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
         child_index[order] = offsets
-    return Encoded(p.resolution, config, p.symmetry, p.axis, p.root_tid, p.leaves[leaf_order], tuple(levels))
+    return Encoded(p.resolution, config, p.symmetry, p.axis, p.root_tid, p.leaves[leaf_order], tuple(levels), p.perm8)
 
 
 def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,8 @@ Layout, little endian throughout; L = number of node levels = log2(resolution) -
     12         4     u32 header size = 136 + 64·L (the payload starts here, 8-byte aligned)
     16         4     u32 resolution, a power of two in 4..65536
     20         1     u8  config: 0 base, 1 tables, 2 tables+huffman, 3 ssvdag, 4 svdag32
-    21         1     u8  flags: bit 0 symmetry (mirrors), bit 1 axis (permutations); others 0
+    21         1     u8  flags: bit 0 symmetry (mirrors), bit 1 axis (permutations), bit 2 any
+                     octant permutation (method "all": ids are 16-bit Lehmer ranks, root id 0)
     22         1     u8  root transform id, 0..47, using only the flagged transform types
     23         1     u8  method length m, 1..64
     24         64    method: m printable ASCII bytes, then zeros ("SA", "svdag", "custom", ...)
@@ -70,7 +71,8 @@ CONFIG_CODES = {"base": 0, "tables": 1, "tables+huffman": 2, "ssvdag": 3, "svdag
 MAX_METHOD_BYTES = 64
 MAX_LEVELS = root_level(MAX_RESOLUTION) - 2
 NUM_TRANSFORMS = 48
-FLAG_SYMMETRY, FLAG_AXIS = 1, 2
+FLAG_SYMMETRY, FLAG_AXIS, FLAG_PERM8 = 1, 2, 4
+NUM_PERMUTATIONS = 40320
 
 _FIXED = struct.Struct("<8sIIIBBBB64sIIQQ")  # magic .. payload size: 112 bytes
 _CRCS = struct.Struct("<II")
@@ -109,7 +111,7 @@ def _pack(enc: Encoded, method: str, group_order: int) -> bytes:
         cursor += len(b) + pad
     payload = b"".join(parts)
     mb = method.encode("ascii", "replace")
-    flags = FLAG_SYMMETRY * bool(enc.symmetry) | FLAG_AXIS * bool(enc.axis)
+    flags = FLAG_SYMMETRY * bool(enc.symmetry) | FLAG_AXIS * bool(enc.axis) | FLAG_PERM8 * bool(enc.perm8)
     head = _FIXED.pack(
         MAGIC,
         VERSION,
@@ -194,8 +196,10 @@ def from_bytes(data: bytes, name: str = "<bytes>") -> tuple[Encoded, dict]:
         fail(f"{nlev} levels, but resolution {resolution} has {root_level(resolution) - 2}")
     if code not in _CONFIG_NAMES:
         fail(f"unknown config code {code} (known: {', '.join(f'{v} {k}' for k, v in CONFIG_CODES.items())})")
-    if flags & ~(FLAG_SYMMETRY | FLAG_AXIS):
+    if flags & ~(FLAG_SYMMETRY | FLAG_AXIS | FLAG_PERM8):
         fail(f"unknown flag bits {flags:#04x}")
+    if flags & FLAG_PERM8 and flags & (FLAG_SYMMETRY | FLAG_AXIS):
+        fail("the octant-permutation flag excludes the symmetry and axis flags")
     if root_tid >= NUM_TRANSFORMS:
         fail(f"root transform id {root_tid} (expected 0..{NUM_TRANSFORMS - 1})")
     if not 1 <= mlen <= MAX_METHOD_BYTES:
@@ -255,6 +259,7 @@ def from_bytes(data: bytes, name: str = "<bytes>") -> tuple[Encoded, dict]:
         root_tid,
         arrays[0].astype(np.uint64),
         levels,
+        bool(flags & FLAG_PERM8),
     )
     _check_structure(enc, bad)
     return enc, {"method": method.decode("ascii"), "group_order": group_order}
@@ -299,11 +304,15 @@ def _normalised(enc: Encoded, where: str) -> Encoded:
         int(enc.root_tid),
         _as_array(enc.leaves, np.uint64, None, "leaves", where),
         tuple(levels),
+        bool(enc.perm8),
     )
 
 
 def _tid_ok(tid: np.ndarray, enc: Encoded) -> np.ndarray:
-    """Which cube transform ids are valid and use only the structure's transform types."""
+    """Which transform ids are valid and use only the structure's transform types: cube ids, or
+    Lehmer ranks of octant permutations (flag perm8)."""
+    if enc.perm8:
+        return (tid >= 0) & (tid < NUM_PERMUTATIONS)
     ok = (tid >= 0) & (tid < NUM_TRANSFORMS)
     if not enc.symmetry:
         ok &= (tid & 7) == 0
@@ -320,6 +329,8 @@ def _check_structure(enc: Encoded, where: str) -> None:
 
     if enc.config == "ssvdag" and enc.axis:
         fail("the ssvdag config stores no axis permutations, but the axis flag is set")
+    if enc.perm8 and (enc.config in ("ssvdag", "svdag32") or enc.root_tid != 0):
+        fail("octant-permutation structures use the 16-bit configs and an identity root")
     if enc.config == "svdag32" and (enc.symmetry or enc.axis):
         fail("the svdag32 config stores no transforms, but a transform flag is set")
     if not _tid_ok(np.array([enc.root_tid]), enc)[0]:
@@ -403,7 +414,7 @@ def _check_level(enc: Encoded, li: int, level: EncodedLevel, fail) -> None:
 
 
 def _check_code_lengths(enc: Encoded, lv: int, lengths: np.ndarray, fail) -> None:
-    k = (6 if enc.axis else 1) * (8 if enc.symmetry else 1)
+    k = NUM_PERMUTATIONS if enc.perm8 else (6 if enc.axis else 1) * (8 if enc.symmetry else 1)
     if lengths.shape[0] != k:
         fail(f"level {lv} has {lengths.shape[0]} Huffman code lengths, expected {k} (one per transform type)")
     if k == 1:

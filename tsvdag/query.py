@@ -74,7 +74,8 @@ def to_device(enc: Encoded) -> DeviceEncoding:
         h_base.append(total)
         h_bits.append(bits if enc.config == "tables+huffman" else 0)
         total += sym.shape[0]
-    cube = named_group("SA")
+    cube = named_group("all" if enc.perm8 else "SA")
+    compose = cube.table if cube.table is not None else np.zeros((1, 1), np.int32)  # 8!: composed in-kernel
     leaves = np.append(enc.leaves.astype(np.uint64), np.uint64(0))  # a zero leaf pads empty grids
     return DeviceEncoding(
         words=jnp.asarray(words),
@@ -90,7 +91,7 @@ def to_device(enc: Encoded) -> DeviceEncoding:
         huff_bits=jnp.asarray(np.array(h_bits, np.int32)),
         perms=jnp.asarray(cube.perms.astype(np.int32)),
         inverse=jnp.asarray(cube.inverse.astype(np.int32)),
-        compose=jnp.asarray(cube.table.astype(np.int32)),
+        compose=jnp.asarray(compose.astype(np.int32)),
     )
 
 
@@ -105,7 +106,21 @@ def _popcount16(x):
     return jax.lax.population_count(x.astype(_U32)).astype(jnp.int32)
 
 
-def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool, axis: bool):
+_FACT = (5040, 720, 120, 24, 6, 2, 1, 1)
+
+
+def _compose(d: DeviceEncoding, a, b, perm8: bool):
+    """Index of a∘b: a table lookup for cube transforms, else the Lehmer rank of perms[a][perms[b]]."""
+    if not perm8:
+        return d.compose[a, b]
+    c = d.perms[a][d.perms[b]]
+    rank = jnp.int32(0)
+    for i in range(7):
+        rank += jnp.sum(c[i + 1 :] < c[i]).astype(jnp.int32) * _FACT[i]
+    return rank
+
+
+def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool, axis: bool, perm8: bool = False):
     """Pointer value -> (index uint32, cube transform id int32) at node level ``depth``."""
     if config == "svdag32":
         return lo, jnp.int32(0)
@@ -119,12 +134,20 @@ def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool
         lo = jnp.where(in_table, d.table_lo[t_idx], e_lo)
         hi = jnp.where(in_table, d.table_hi[t_idx], e_hi)
     tid = jnp.int32(0)
+    if perm8 and config != "tables+huffman":
+        has = (lo & 1) == 1
+        lo, hi = _shr(lo, hi, jnp.uint32(1))
+        s_lo, s_hi = _shr(lo, hi, jnp.uint32(16))
+        tid = jnp.where(has, (lo & 0xFFFF).astype(jnp.int32), 0)
+        return jnp.where(has, s_lo, lo), tid
     if config == "tables+huffman":
         bits = d.huff_bits[depth]
         mask = (_U32(1) << bits.astype(_U32)) - _U32(1)
         slot = (lo & mask).astype(jnp.int32) + d.huff_base[depth]
         sym, length = d.huff_symbol[slot], d.huff_length[slot]
         lo, hi = _shr(lo, hi, length)
+        if perm8:
+            return lo, jnp.where(bits > 0, sym, 0)
         if symmetry:
             tid = sym & 7
             sym = sym >> 3
@@ -145,7 +168,7 @@ def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool
     return lo, tid
 
 
-def _query_one(d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry: bool, axis: bool):
+def _query_one(d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry: bool, axis: bool, perm8: bool):
     x, y, z = xyz[0], xyz[1], xyz[2]
     acc = root_tid
     offset = jnp.int32(0)
@@ -171,10 +194,10 @@ def _query_one(d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry
         w0, w1, w2 = d.words[pos], d.words[pos + 1], d.words[pos + 2]
         lo = w0 | jnp.where(code >= 2, w1 << 16, _U32(0))
         hi = jnp.where(code >= 3, w2, _U32(0))
-        index, tid = _split(d, depth, lo, hi, code, config, symmetry, axis)
+        index, tid = _split(d, depth, lo, hi, code, config, symmetry, axis, perm8)
         if svdag32 and depth < top - 3:
             index = index * 2
-        acc = d.compose[acc, tid]
+        acc = _compose(d, acc, tid, perm8)
         offset = jnp.where(alive, index.astype(jnp.int32), 0)
     p = d.perms[d.inverse[acc]]
     o_w = ((x >> 1) & 1) | (((y >> 1) & 1) << 1) | (((z >> 1) & 1) << 2)
@@ -184,10 +207,10 @@ def _query_one(d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry
     return alive & (((leaf >> (bit & 31)) & 1) == 1)
 
 
-@partial(jax.jit, static_argnames=("top", "config", "symmetry", "axis"))
-def _query(d, xyz, root_tid, top, config, symmetry, axis):
-    return jax.vmap(_query_one, in_axes=(None, 0, None, None, None, None, None))(
-        d, xyz, root_tid, top, config, symmetry, axis
+@partial(jax.jit, static_argnames=("top", "config", "symmetry", "axis", "perm8"))
+def _query(d, xyz, root_tid, top, config, symmetry, axis, perm8):
+    return jax.vmap(_query_one, in_axes=(None, 0, None, None, None, None, None, None))(
+        d, xyz, root_tid, top, config, symmetry, axis, perm8
     )
 
 
@@ -206,6 +229,8 @@ def query(enc: Encoded, voxels: np.ndarray, device: DeviceEncoding | None = None
         chunk = v[start : start + batch]
         padded = np.zeros((batch, 3), np.int32)
         padded[: chunk.shape[0]] = chunk
-        res = _query(d, jnp.asarray(padded), jnp.int32(enc.root_tid), top, enc.config, enc.symmetry, enc.axis)
+        res = _query(
+            d, jnp.asarray(padded), jnp.int32(enc.root_tid), top, enc.config, enc.symmetry, enc.axis, enc.perm8
+        )
         out[start : start + chunk.shape[0]] = np.asarray(res)[: chunk.shape[0]]
     return out

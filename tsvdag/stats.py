@@ -61,12 +61,12 @@ def structure_stats(bricks: Bricks, dag: SVDAG, method: str = "svdag") -> dict:
 
 def encoded_sizes(structure) -> dict:
     """Bytes of ``structure`` under every encoding that can hold it (DESIGN §5): the paper's
-    16-bit encoding in its three configurations (cube-transform structures), and Villanueva's
+    16-bit encoding in its three configurations (cube transforms or octant permutations), and Villanueva's
     SSVDAG encoding for mirror-only structures."""
     from tsvdag.encoding import encode, pointers_of
 
     group = getattr(structure, "group", None)
-    if group is not None and group.id_kind != "cube":
+    if group is not None and group.id_kind != "cube" and not (group.id_kind == "lehmer" and group.n == 8):
         return {}
     out = {
         f"tdag16_{c.replace('+', '_')}": encode(structure, c).size_bytes for c in ("base", "tables", "tables+huffman")
