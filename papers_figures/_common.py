@@ -87,3 +87,15 @@ def write(out_dir: str, name: str, header: list[str], rows: list[list], config: 
 
 def pct(value: int, base: int) -> str:
     return f"{100.0 * (value - base) / base:+.1f}%"
+
+
+def count_methods(svdag, methods: list[str], verify: bool = True) -> dict:
+    """Build every method on one SVDAG: per-level counts, totals and build seconds (raw JSON)."""
+    counts, seconds = {}, {}
+    voxels = tsvdag.expand(svdag) if verify else None
+    for method in methods:
+        built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
+        if verify:
+            assert tsvdag.decode(built).equals(voxels), method
+        counts[method] = built.level_counts()
+    return {"levels": counts, "total_items": {m: sum(c) for m, c in counts.items()}, "build_s": seconds}

@@ -11,9 +11,7 @@ all 8! at 64k³; the brute force over 8! limits this table to moderate resolutio
 
 from __future__ import annotations
 
-from _common import load, parser, pct, resolve, timed, write
-
-import tsvdag
+from _common import count_methods, load, parser, pct, resolve, write
 
 METHODS = ["svdag", "S", "A", "SA", "all"]
 LABELS = {"svdag": "SVDAG", "S": "S", "A": "A", "SA": "S+A", "all": "all 8!"}
@@ -25,19 +23,10 @@ def main() -> None:
     rows, raw = [], {}
     for scene in scenes:
         label, svdag, voxels = load(scene, resolution)
-        counts, seconds = {}, {}
-        for method in METHODS:
-            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
-            counts[method] = built.level_counts()
-        total = {m: sum(c) for m, c in counts.items()}
+        stats = count_methods(svdag, METHODS)
+        total = stats["total_items"]
         rows.append([label, svdag.resolution] + [f"{total[m]:,} ({pct(total[m], total['all'])})" for m in METHODS])
-        raw[label] = {
-            "resolution": svdag.resolution,
-            "num_voxels": voxels,
-            "levels": counts,
-            "total_items": total,
-            "build_s": seconds,
-        }
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats}
     header = ["scene", "resolution"] + [LABELS[m] for m in METHODS]
     notes = "Nodes + leaves, root included; in brackets relative to all 8! permutations."
     write(

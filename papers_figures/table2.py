@@ -11,9 +11,7 @@ SVDAG +23…+32 %, S −2…−8 %, A +1…+6 %, S+A −16…−22 %.
 
 from __future__ import annotations
 
-from _common import load, parser, pct, resolve, timed, write
-
-import tsvdag
+from _common import count_methods, load, parser, pct, resolve, write
 
 METHODS = ["svdag", "ssvdag-original", "ssvdag", "S", "A", "SA"]
 LABELS = {"svdag": "SVDAG", "ssvdag-original": "SSVDAG", "ssvdag": "SSVDAG (fixed)", "S": "S", "A": "A", "SA": "S+A"}
@@ -26,21 +24,11 @@ def main() -> None:
     rows, raw = [], {}
     for scene in scenes:
         label, svdag, voxels = load(scene, resolution)
-        counts, seconds = {}, {}
-        for method in METHODS:
-            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
-            assert tsvdag.decode(built).equals(tsvdag.expand(svdag)), (label, method)
-            counts[method] = built.level_counts()
-        total = {m: sum(c) for m, c in counts.items()}
+        stats = count_methods(svdag, METHODS)
+        total = stats["total_items"]
         cells = [f"{total[m]:,}" if m == BASE else f"{total[m]:,} ({pct(total[m], total[BASE])})" for m in METHODS]
         rows.append([label, svdag.resolution, f"{voxels:,}"] + cells)
-        raw[label] = {
-            "resolution": svdag.resolution,
-            "num_voxels": voxels,
-            "levels": counts,
-            "total_items": total,
-            "build_s": seconds,
-        }
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats}
     header = ["scene", "resolution", "voxels"] + [LABELS[m] for m in METHODS]
     notes = (
         "Nodes + leaves, root included; in brackets relative to SSVDAG (original invariance). Every structure verified."
