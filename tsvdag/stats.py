@@ -71,7 +71,8 @@ def encoded_sizes(structure) -> dict:
     out = {
         f"tdag16_{c.replace('+', '_')}": encode(structure, c).size_bytes for c in ("base", "tables", "tables+huffman")
     }
-    if group is not None and not pointers_of(structure).axis:
+    p = pointers_of(structure) if group is not None else None
+    if p is not None and not p.axis and not p.perm8:  # mirrors only
         out["ssvdag"] = encode(structure, "ssvdag").size_bytes
     return out
 
