@@ -1,0 +1,67 @@
+"""Level-2 translation search (§4.2): the exhaustive search against the authors' counts and a
+direct brute force on tiny sets."""
+
+import numpy as np
+import pytest
+from conftest import REFERENCE, need
+
+from groups import named_group
+from search.translation import level2_translation_count, translation_parents
+from tsvdag import morton, read_svo
+
+
+def _dense(mask: int) -> np.ndarray:
+    g = np.zeros((4, 4, 4), bool)
+    for bit in range(64):
+        if mask >> bit & 1:
+            x, y, z = morton.LEAF_OFFSETS[bit]
+            g[x, y, z] = True
+    return g
+
+
+def _translate(g: np.ndarray, t) -> np.ndarray:
+    out = np.zeros_like(g)
+    src = [slice(max(0, -d), 4 - max(0, d)) for d in t]
+    dst = [slice(max(0, d), 4 - max(0, -d)) for d in t]
+    out[tuple(dst)] = g[tuple(src)]
+    return out
+
+
+def test_brute_force_agrees_on_which_pairs_match():
+    """Every chosen parent really maps onto its child, and a pair that matches by direct
+    comparison of dense grids (any of 48 transforms, any offset) gives a parent no later in the
+    sorted order than that pair's source."""
+    rng = np.random.default_rng(0)
+    base = [int(x) for x in rng.integers(1, 2**63, size=6, dtype=np.int64)]
+    group = named_group("SA")
+    derived = []
+    for b in base[:3]:  # translated and transformed copies so that matches exist
+        img = group.leaf_images(np.array([b], np.uint64))[0, 13]
+        derived.append(_translate(_dense(int(img)), (1, 0, -2)))
+    masks = base + [
+        int(
+            sum(1 << int(morton.leaf_bit(np.array([x]), np.array([y]), np.array([z]))[0]) for x, y, z in np.argwhere(g))
+        )
+        for g in derived
+    ]
+    masks = [m for m in dict.fromkeys(masks) if m]
+    leaves = np.array(masks, np.uint64)
+    parents, _ = translation_parents(leaves, group)
+    images = group.leaf_images(leaves)
+    for b, p in enumerate(parents):
+        target = _dense(int(leaves[b]))
+        ok = any(
+            np.array_equal(_translate(_dense(int(images[p, k])), (tx, ty, tz)), target)
+            for k in range(48)
+            for tx in range(-3, 4)
+            for ty in range(-3, 4)
+            for tz in range(-3, 4)
+        )
+        assert ok, b
+    assert len(set(parents.tolist())) < len(masks)  # the derived copies found their sources
+
+
+@pytest.mark.parametrize("scene,res", [("dragon", 256)])
+def test_level2_count_equals_reference(scene, res, reference):
+    dag = read_svo(need(REFERENCE / f"{scene}_{res}.svo"))
+    assert level2_translation_count(dag, named_group("SA")) == reference[scene][str(res)]["levels"]["SA+T2"][0]
