@@ -8,14 +8,12 @@ random cells plus all-occupied voxels, after a warm-up call (compile time report
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
@@ -81,14 +79,7 @@ def main() -> None:
                     flush=True,
                 )
         del bricks
-    payload = {
-        "benchmark": "encoding",
-        "machine": platform.platform(),
-        "python": sys.version.split()[0],
-        "results": results,
-    }
-    Path(args.out).write_text(json.dumps(payload, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_results(args.out, "encoding", results)
 
 
 if __name__ == "__main__":

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = ROOT.parent / "shared" / "data" / "meshes"
@@ -98,16 +99,7 @@ def main() -> None:
             f"peak {med['peak_rss_mb']:.0f} MiB  voxels {entry['num_voxels']:,}  {ratio}",
             flush=True,
         )
-    payload = {
-        "benchmark": "foundation",
-        "machine": platform.platform(),
-        "python": sys.version.split()[0],
-        "repeats": args.repeats,
-        "results": results,
-    }
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(payload, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_results(args.out, "foundation", results, repeats=args.repeats)
 
 
 if __name__ == "__main__":

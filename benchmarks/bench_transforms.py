@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
@@ -104,14 +105,7 @@ def main() -> None:
             f"peak {run['peak_rss_mb']:.0f} MiB  verified {run['verified']}{ratio}",
             flush=True,
         )
-    payload = {
-        "benchmark": "transforms",
-        "machine": platform.platform(),
-        "python": sys.version.split()[0],
-        "results": results,
-    }
-    Path(args.out).write_text(json.dumps(payload, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_results(args.out, "transforms", results)
 
 
 if __name__ == "__main__":
