@@ -76,6 +76,15 @@ def coset_representatives(group, stabs: np.ndarray) -> np.ndarray:
     return out
 
 
+def _distinct_masks(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Number the distinct rows of bool (m, |G|) masks: (first row of each, int64 (m,) ids)."""
+    bits = np.packbits(masks, axis=1)
+    _, first, ids = np.unique(
+        bits.view(np.dtype((np.void, bits.shape[1]))).ravel(), return_index=True, return_inverse=True
+    )
+    return first, ids.ravel()
+
+
 def rebase_to_first(group, canon: LevelCanon) -> LevelCanon:
     """Keep the first member (input order) of each class, as it is, instead of the canonical
     image: as the authors do, so that stored transforms, and hence encoded sizes, agree.
@@ -93,10 +102,7 @@ def rebase_to_first(group, canon: LevelCanon) -> LevelCanon:
     conj = table[table[t_first[:, None], h[None, :]], inv[t_first][:, None]]  # T_f∘h∘T_f⁻¹
     masks = np.zeros_like(old)
     np.put_along_axis(masks, conj, old, axis=1)
-    bits = np.packbits(masks, axis=1)
-    _, stab_first, stab_id = np.unique(
-        bits.view(np.dtype((np.void, bits.shape[1]))).ravel(), return_index=True, return_inverse=True
-    )
+    stab_first, stab_id = _distinct_masks(masks)
     return LevelCanon(
         item=canon.item,
         canon=canon.canon,
@@ -137,10 +143,7 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
     packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
     _, first, item = np.unique(packed, return_index=True, return_inverse=True)
     stab = _stabilizers(group, alive[first], g_star[first])
-    bits = np.packbits(stab, axis=1)
-    _, stab_first, stab_id = np.unique(
-        bits.view(np.dtype((np.void, bits.shape[1]))).ravel(), return_index=True, return_inverse=True
-    )
+    stab_first, stab_id = _distinct_masks(stab)
     return LevelCanon(
         item=item.astype(np.int32).ravel(),
         canon=rows[first],
