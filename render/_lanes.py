@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from render import _nodes
 
@@ -71,16 +72,36 @@ def _select(index, values):
 _RID, _LEVEL, _PX, _PY, _PZ, _OFF, _ACC, _PENDING, _STEPS, _HX, _HY, _HZ = range(12)
 # ray float32: origin x, y, z, inverse direction x, y, z, t_min (+inf: invalid or parked).
 # stack: two int32 (top+1, W) arrays, per level the offset of the node traversed there and
-# its transform id << 8 | ray-space children left. TRANSLATION: the per-level offset and the
-# [t_min, t_max] of the untranslated cell of levels <= 4 go into a second short stack here
-# (DESIGN §7).
+# its transform id << 8 | ray-space children left.
+# Translations (S+A+T, §5.3, DESIGN §7), only for scenes with translation_level N > 0: positions
+# above stay in the node's own frame, aligned, and the frame's world offset (the sum of its
+# ancestors' translations, each |component| < 2^N) is carried packed (_pack) with the clip window
+# [lo, hi] of the ray times inside every untranslated cell it went through: lane rows ``trans``
+# (offset int32, lo, hi float32 (W,)) for the node entered next, and a second short stack
+# ``tstack`` (offset int32, lo, hi float32 (N, W); row k for the node at level k + 1), since only
+# nodes at levels <= N can be shifted.
+_NO_SHIFT = (np.int32(0), np.float32(-np.inf), np.float32(np.inf))  # frame offset 0, no clip window
 REFILL_EVERY = 2  # finished lanes start their next ray every 2nd step (gathers and scatter halved)
 
 
-def _node_stage(s: Scene, ints, ray):
+def _pack(c):
+    """Three small int32 offsets (|c| < 128) in one int32."""
+    return (c[0] & 255) | ((c[1] & 255) << 8) | ((c[2] & 255) << 16)
+
+
+def _unpack(p):
+    """The three offsets of :func:`_pack` (sign-extended)."""
+    return [jnp.right_shift(jnp.left_shift(p, 24 - 8 * a), 24) for a in range(3)]
+
+
+def _node_stage(s: Scene, ints, ray, trans):
     """Per lane: crossing test and occupancy of the node entered now (paper §5.3)."""
     level, pos, off, acc, pending = ints[_LEVEL], ints[_PX : _PZ + 1], ints[_OFF], ints[_ACC], ints[_PENDING]
     o, inv, t_min = ray[0:3], ray[3:6], ray[6]
+    t_max = None
+    if s.translation_level:  # the node's world position; only what lies in its clip window counts
+        pos = [p + c for p, c in zip(pos, _unpack(trans[0]), strict=True)]
+        t_min, t_max = jnp.maximum(t_min, trans[1]), trans[2]
     neg = [inv[a] < 0 for a in range(3)]
     smask = neg[0].astype(_I32) | (neg[1].astype(_I32) << 1) | (neg[2].astype(_I32) << 2)
     half = jnp.left_shift(_I32(1), level - 1)
@@ -89,16 +110,15 @@ def _node_stage(s: Scene, ints, ray):
     t_near = [((pos[a] + jnp.where(neg[a], size, 0)).astype(_F32) - o[a]) * inv[a] for a in range(3)]
     t_mid = [((pos[a] + half).astype(_F32) - o[a]) * inv[a] for a in range(3)]
     t_far = [((pos[a] + jnp.where(neg[a], 0, size)).astype(_F32) - o[a]) * inv[a] for a in range(3)]
-    # TRANSLATION: clip with the untranslated cell's [t_min, t_max] here for shifted children.
     rp = _nodes.ray_perm(s, acc, smask)
     occ = _nodes.occupancy(s, level, off, rp)
-    cand = occ & _nodes.crossed(t_near, t_mid, t_far, t_min)
+    cand = occ & _nodes.crossed(t_near, t_mid, t_far, t_min, t_max)
     above = pending >> (level + 1)
     up = jnp.minimum(level + 1 + _ctz(above), s.top)  # deepest level above with children left
     return cand, rp, smask, up, above == 0
 
 
-def _choose_stage(s: Scene, ints, node, popped):
+def _choose_stage(s: Scene, ints, node, popped, trans):
     """Per lane: pop if the node has no candidate, then take the first child front to back."""
     cand, rp, smask, up, top_done = node
     empty = cand == 0
@@ -113,45 +133,77 @@ def _choose_stage(s: Scene, ints, node, popped):
     rp = jnp.where(empty, _nodes.ray_perm(s, acc, smask), rp)
     j = _ctz(cand)
     rest = cand & (cand - 1)
-    return lv, off, acc, header, j, rest, _nodes.stored_slot(s, rp, j), smask, miss
+    # the chosen node's frame offset and clip window (translations only)
+    frame = tuple(jnp.where(empty, p, t) for p, t in zip(popped[2:], trans, strict=True))
+    return (lv, off, acc, header, j, rest, _nodes.stored_slot(s, rp, j), smask, miss) + frame
 
 
-def _descend_stage(s: Scene, choice):
-    lv, off, acc, header, j, rest, slot, smask, miss = choice
-    # TRANSLATION: a translated child pointer adds its offset to the child origin (levels <= 4).
-    return _nodes.descend(s, jnp.maximum(lv, 2), off, acc, header.astype(jnp.uint32), slot)
+def _descend_stage(s: Scene, choice, pos, ray):
+    """Per lane: the chosen child's offset and transform id; with translations also its frame
+    offset (packed) and clip window: a child at level <= N is shifted by its pointer's
+    translation and clipped to its untranslated cell, whose ray times are [near, far)."""
+    lv, off, acc, header, j, rest, slot, smask, miss = choice[:9]
+    child_off, child_acc, t = _nodes.descend(s, jnp.maximum(lv, 2), off, acc, header.astype(jnp.uint32), slot)
+    if not s.translation_level:
+        return child_off, child_acc
+    frame, lo, hi = choice[9:]
+    shift = _unpack(frame)
+    o, inv = ray[0:3], ray[3:6]
+    size = jnp.left_shift(_I32(1), lv - 1)
+    corner = [pos[a] + shift[a] for a in range(3)]  # the untranslated child cell, world coordinates
+    t0 = [(corner[a].astype(_F32) - o[a]) * inv[a] for a in range(3)]
+    t1 = [((corner[a] + size).astype(_F32) - o[a]) * inv[a] for a in range(3)]
+    near = jnp.maximum(jnp.maximum(jnp.minimum(t0[0], t1[0]), jnp.minimum(t0[1], t1[1])), jnp.minimum(t0[2], t1[2]))
+    far = jnp.minimum(jnp.minimum(jnp.maximum(t0[0], t1[0]), jnp.maximum(t0[1], t1[1])), jnp.maximum(t0[2], t1[2]))
+    shifted = (lv >= 3) & (lv - 1 <= s.translation_level)
+    lo = jnp.where(shifted, jnp.maximum(lo, near), lo)
+    hi = jnp.where(shifted, jnp.minimum(hi, far), hi)
+    return child_off, child_acc, _pack([shift[a] + t[a] for a in range(3)]), lo, hi
 
 
 def _body(s: Scene, rays: tuple, lanes: int, carry):
     """One step of every lane: enter one node, push / pop / finish; every REFILL_EVERY steps the
     lanes that finished write their hit and take the next rays of the queue, the others wait
     with t_min = +inf (they miss at once and keep their hit)."""
-    ints, ray, stack, out, next_ray, it = carry
+    ints, ray, stack, out, next_ray, it, trans, tstack = carry
     m = rays[0].shape[0]
     go = it >= 0
     lane = jax.vmap
-    node = _staged(lane(lambda i, r: _node_stage(s, i, r)), (ints, ray), go)
+    node = _staged(lane(lambda i, r, t: _node_stage(s, i, r, t)), (ints, ray, trans), go)
     up = node[3]  # (cand, rp, smask, up, top_done)
     popped = tuple(_select(up, tuple(a[k] for k in range(s.top + 1))) for a in stack)
-    choice = _staged(lane(lambda i, n, p: _choose_stage(s, i, n, p)), (ints, node, popped), go)
-    child_off, child_acc = _staged(lane(lambda c: _descend_stage(s, c)), (choice,), go)
-    lv, off, acc, header, j, rest, _, smask, miss = choice
+    # a popped node above level N has offset 0 and no clip window
+    if s.translation_level:
+        popped += tuple(_select(up, (d,) + tuple(a)) for d, a in zip(_NO_SHIFT, tstack, strict=True))
+    choice = _staged(lane(lambda i, n, p, t: _choose_stage(s, i, n, p, t)), (ints, node, popped, trans), go)
+    lv, off, acc, header, j, rest, _, smask, miss = choice[:9]
+    world = j ^ smask
+    keep = ~((1 << lv) - 1)
+    pos = [(ints[_PX + a] & keep) + (((world >> a) & 1) << (lv - 1)) for a in range(3)]
+    extra = (pos, ray) if s.translation_level else ((), ())  # the frame's inputs only where needed
+    child = _staged(lane(lambda c, p, r: _descend_stage(s, c, p, r)), (choice, *extra), go)
+    child_off, child_acc = child[:2]
     # push the node with its remaining children at its level (whatever was there is finished)
     at = jnp.arange(s.top + 1, dtype=_I32)[:, None] == lv[None, :]
     pushed = (off, (acc << 8) | rest)
     stack = tuple(jnp.where(at, v[None, :], a) for v, a in zip(pushed, stack, strict=True))
     pending = (ints[_PENDING] & ~(1 << lv)) | ((rest != 0).astype(_I32) << lv)
-    world = j ^ smask
-    keep = ~((1 << lv) - 1)
-    pos = [(ints[_PX + a] & keep) + (((world >> a) & 1) << (lv - 1)) for a in range(3)]
     hit = ~miss & (lv == 1)
-    done = miss | hit | (ints[_STEPS] >= 3 * s.resolution + 8)  # a ray enters < 3·R/2^L level-L nodes
+    # a ray enters < 3·R/2^L level-L nodes, twice that at shifted levels (<= 4 per crossed parent)
+    done = miss | hit | (ints[_STEPS] >= (6 if s.translation_level else 3) * s.resolution + 8)
+    voxel = pos
+    if s.translation_level:
+        frame = choice[9:]
+        at = jnp.arange(1, s.translation_level + 1, dtype=_I32)[:, None] == lv[None, :]
+        tstack = tuple(jnp.where(at, v[None, :], a) for v, a in zip(frame, tstack, strict=True))
+        trans = tuple(jnp.where(done, d, v) for d, v in zip(_NO_SHIFT, child[2:], strict=True))
+        voxel = [p + c for p, c in zip(pos, _unpack(frame[0]), strict=True)]
     zero = jnp.zeros_like(lv)
     new = list(ints)
     new[_LEVEL] = jnp.where(done, s.top, lv - 1)
     for a in range(3):
         new[_PX + a] = jnp.where(done, zero, pos[a])
-        new[_HX + a] = jnp.where(hit, pos[a], ints[_HX + a])
+        new[_HX + a] = jnp.where(hit, voxel[a], ints[_HX + a])
     new[_OFF] = jnp.where(done, zero, child_off)
     new[_ACC] = jnp.where(done, s.root_tid, child_acc)
     new[_PENDING] = jnp.where(done, zero, pending)
@@ -181,7 +233,7 @@ def _body(s: Scene, rays: tuple, lanes: int, carry):
         return tuple(new), ray[:6] + (jnp.where(done, jnp.inf, ray[6]),), out, next_ray
 
     new, ray, out, next_ray = jax.lax.cond(it % REFILL_EVERY == 0, refill, park, (tuple(new), ray, out, next_ray))
-    return new, ray, stack, out, next_ray, it + 1
+    return new, ray, stack, out, next_ray, it + 1, trans, tstack
 
 
 def persistent(s: Scene, rays: tuple, lanes: int):
@@ -202,10 +254,14 @@ def persistent(s: Scene, rays: tuple, lanes: int):
     r = jnp.minimum(rid, m - 1)
     stack = tuple(jnp.zeros((s.top + 1, lanes), _I32) for _ in range(2))
     out = (jnp.full(m, -1, _I32), jnp.full(m, -1, _I32))
-    carry = (tuple(ints), tuple(row[r] for row in rays), stack, out, _I32(lanes), _I32(1))
+    trans = tstack = ()
+    if s.translation_level:
+        trans = tuple(jnp.full(lanes, d, d.dtype) for d in _NO_SHIFT)
+        tstack = tuple(jnp.full((s.translation_level, lanes), d, d.dtype) for d in _NO_SHIFT)
+    carry = (tuple(ints), tuple(row[r] for row in rays), stack, out, _I32(lanes), _I32(1), trans, tstack)
     # it starts at 1: the first refill comes after one step. Run until every lane has written its
     # last ray (a lane's rid becomes M, idle, only on a refill step, after its hit went out)
-    _, _, _, out, _, it = jax.lax.while_loop(
+    _, _, _, out, _, it, _, _ = jax.lax.while_loop(
         lambda c: jnp.any(c[0][_RID] < m), partial(_body, s, tuple(rays), lanes), carry
     )
     xy, z = out

@@ -98,6 +98,10 @@ def device_tables(enc: Encoded) -> dict:
     params = np.stack(
         [np.asarray(d.level_base), np.asarray(d.table_base), np.asarray(d.huff_base), np.asarray(d.huff_bits)], 1
     )
+    from tsvdag.decoding import CUBE_AXES, CUBE_SIGNS
+
+    # the linear part of cube transform a (translations, §4.2): world axis i takes ±t[axis]
+    linear = (CUBE_AXES | ((CUBE_SIGNS < 0) << 2)).astype(np.int32).reshape(-1)
     return dict(
         words=_pad(words, max(bucket(words.shape[0]), 2 * LOOKUP_MIN)),  # >= 1 MB: see _lookup
         mask_base=np.int32(mask_base),
@@ -113,13 +117,15 @@ def device_tables(enc: Encoded) -> dict:
         inverse=inverse,
         ray_tid=ray_tid.reshape(-1),
         bitperm=bitperm.reshape(-1),
+        linear=linear,
     )
 
 
-def crossed(t_near, t_mid, t_far, t_min):
+def crossed(t_near, t_mid, t_far, t_min, t_max=None):
     """Ray-space children crossed by the ray, an 8-bit int32 mask. Per axis a, the plane times
     t_near[a] <= t_mid[a] <= t_far[a] (float32 scalars); child j is crossed iff
-    max(t_min, its entry times) < min(its exit times) -- the rule the DDA oracle uses."""
+    max(t_min, its entry times) < min(its exit times, t_max) -- the rule the DDA oracle uses
+    (t_max: the end of a clip window, translations only)."""
     entry = [(t_near[a], t_mid[a]) for a in range(3)]
     exit_ = [(t_mid[a], t_far[a]) for a in range(3)]
     bits = _I32(0)
@@ -130,6 +136,8 @@ def crossed(t_near, t_mid, t_far, t_min):
             for bz in range(2):
                 start = jnp.maximum(e_xy, jnp.maximum(t_min, entry[2][bz]))
                 end = jnp.minimum(x_xy, exit_[2][bz])
+                if t_max is not None:
+                    end = jnp.minimum(end, t_max)
                 bits = bits | jnp.where(start < end, _I32(1 << (bx | by << 1 | bz << 2)), 0)
     return bits
 
@@ -195,15 +203,32 @@ def _level_param(s, depth, k):
     return s.lookup[s.lookup_base[4] + 4 * jnp.minimum(depth, levels - 1) + k]
 
 
-def split_pointer(s, depth, lo, hi, n):
-    """Pointer value (lo, hi uint32 halves; n words) -> (index uint32, transform id int32) at node
-    level ``depth`` (top = 0). The same decoding as :func:`tsvdag.query._split`, on the packed
-    tables of this layout."""
+def _offsets(lo, hi, lt, take):
+    """Read the offset components of a translated pointer (DESIGN §5): for each axis in ``take``
+    (3 bool scalars, in reading order) an ``lt + 1``-bit field biased by 2^lt. Returns the 3
+    components int32 (0 where not taken) and the rest of the value."""
+    bits = (lt + 1).astype(_U32)
+    field = (_U32(1) << bits) - _U32(1)
+    bias = jnp.left_shift(_I32(1), lt)
+    comps = []
+    for t in take:
+        comps.append(jnp.where(t, (lo & field).astype(_I32) - bias, 0))
+        s_lo, s_hi = _shr(lo, hi, bits)
+        lo, hi = jnp.where(t, s_lo, lo), jnp.where(t, s_hi, hi)
+    return comps, lo, hi
+
+
+def split_pointer(s, depth, lo, hi, n, lt=None):
+    """Pointer value (lo, hi uint32 halves; n words) -> (index uint32, transform id int32, offset:
+    3 int32 in the parent's slot frame) at node level ``depth`` (top = 0); ``lt`` int32: the
+    child level where this level's pointers carry offsets, else 0 (S+A+T only). The same decoding
+    as :func:`tsvdag.query._split_translated`, on the packed tables of this layout."""
+    zero = (_I32(0),) * 3
     config = s.config
     if config == "svdag32":
-        return lo, _I32(0)
+        return lo, _I32(0), zero
     if config == "ssvdag":
-        return _shr(lo, hi, _U32(3))[0], (lo & 7).astype(_I32)
+        return _shr(lo, hi, _U32(3))[0], (lo & 7).astype(_I32), zero
     if config != "base":
         in_table = (n == 1) | ((lo & 1) == 1)
         t_idx = jnp.where(n == 1, lo, _shr(lo, hi, _U32(1))[0]).astype(_I32)
@@ -217,7 +242,8 @@ def split_pointer(s, depth, lo, hi, n):
         has = (lo & 1) == 1
         lo, hi = _shr(lo, hi, _U32(1))
         tid = jnp.where(has, (lo & 0xFFFF).astype(_I32), 0)
-        return jnp.where(has, _shr(lo, hi, _U32(16))[0], lo), tid
+        return jnp.where(has, _shr(lo, hi, _U32(16))[0], lo), tid, zero
+    off = zero
     if config == "tables+huffman":
         bits = _level_param(s, depth, 3)
         mask = (_U32(1) << bits.astype(_U32)) - _U32(1)
@@ -225,16 +251,25 @@ def split_pointer(s, depth, lo, hi, n):
         sym = entry & 0xFFFF
         lo, hi = _shr(lo, hi, entry >> 16)
         if s.perm8:
-            return lo, jnp.where(bits > 0, sym, 0)
+            return lo, jnp.where(bits > 0, sym, 0), zero
+        if s.translation_level:  # symbol <<3 | mask of non-zero components; read z, y, x
+            translated = lt > 0
+            nonzero = jnp.where(translated, sym & 7, 0)
+            sym = jnp.where(translated, sym >> 3, sym)
+            comps, lo, hi = _offsets(lo, hi, lt, [((nonzero >> a) & 1) == 1 for a in (2, 1, 0)])
+            off = tuple(comps[::-1])
         if s.symmetry:
             tid = sym & 7
             sym = sym >> 3
         if s.axis:
             tid = tid | (sym << 3)
-        return lo, jnp.where(bits > 0, tid, 0)
-    if s.symmetry or s.axis:
+        return lo, jnp.where(bits > 0, tid, 0), off
+    if s.symmetry or s.axis or s.translation_level:
         has = (lo & 1) == 1
         lo, hi = _shr(lo, hi, _U32(1))
+        if s.translation_level:  # tx, ty, tz, x in the lowest bits
+            comps, lo, hi = _offsets(lo, hi, lt, [has & (lt > 0)] * 3)
+            off = tuple(comps)
         if s.symmetry:
             tid = jnp.where(has, (lo & 7).astype(_I32), 0)
             s_lo, s_hi = _shr(lo, hi, _U32(3))
@@ -243,13 +278,16 @@ def split_pointer(s, depth, lo, hi, n):
             tid = tid | jnp.where(has, (lo & 7).astype(_I32) << 3, 0)
             s_lo, s_hi = _shr(lo, hi, _U32(3))
             lo, hi = jnp.where(has, s_lo, lo), jnp.where(has, s_hi, hi)
-    return lo, tid
+    return lo, tid, off
 
 
 def descend(s, level, off, acc, header, slot):
-    """(offset, transform id) of the child in stored ``slot`` of the item at ``level`` >= 2 with
-    header word ``header`` (uint32). A leaf's child is its 2³ byte ``off * 8 + slot`` (same
-    transform); a node's pointer is found with Algorithm 1 (two popcounts on the header)."""
+    """(offset, transform id, translation) of the child in stored ``slot`` of the item at
+    ``level`` >= 2 with header word ``header`` (uint32). A leaf's child is its 2³ byte
+    ``off * 8 + slot`` (same transform); a node's pointer is found with Algorithm 1 (two
+    popcounts on the header). The translation (3 int32, zero unless S+A+T) is the child's
+    offset in world axes: child = translate(T(item), t) in the slot frame moves the child's frame
+    by the linear part of ``acc`` applied to t (:func:`tsvdag.query._query_one`)."""
     is_node = level >= 3
     depth = jnp.clip(s.top - level, 0, max(s.top - 3, 0))  # the node's level, top first
     su = slot.astype(_U32)
@@ -267,7 +305,9 @@ def descend(s, level, off, acc, header, slot):
         hi = _U32(0)
     else:
         hi = jnp.where(code >= 3, s.words[pos + 2].astype(_U32), _U32(0))
-    index, tid = split_pointer(s, depth, lo, hi, code)
+    child_level = level - 1
+    lt = jnp.where((child_level <= s.translation_level) & is_node, child_level, 0)
+    index, tid, t = split_pointer(s, depth, lo, hi, code, lt)
     index = index.astype(_I32)
     to_node = level >= 4
     if s.config == "svdag32":
@@ -275,4 +315,12 @@ def descend(s, level, off, acc, header, slot):
     child_base = _level_param(s, depth + 1, 0)
     child = jnp.where(to_node, child_base + index, index)
     child_acc = _compose(s, acc, tid)
-    return jnp.where(is_node, child, off * 8 + slot), jnp.where(is_node, child_acc, acc)
+    if s.translation_level:
+        code = [s.linear[acc * 3 + a] for a in range(3)]
+        t = tuple(jnp.where(is_node, _pick(t, c & 3) * (1 - ((c >> 1) & 2)), 0) for c in code)
+    return jnp.where(is_node, child, off * 8 + slot), jnp.where(is_node, child_acc, acc), t
+
+
+def _pick(values, index):
+    """values[index] for 3 scalars, as selects."""
+    return jnp.where(index == 0, values[0], jnp.where(index == 1, values[1], values[2]))

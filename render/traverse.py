@@ -37,10 +37,14 @@ the normalised direction; the normal is ``-sign(d)`` on the axis of the latest n
 normal is ``-sign(d)`` on the dominant axis of ``d`` (ties: lowest axis), so a path tracer always
 gets a unit normal facing the ray.
 
-Translations (issue 4, levels <= 4) are not handled yet. The places for them are marked
-``TRANSLATION`` in :mod:`render._lanes`: a translated child pointer adds its offset to the child
-origin, and a second short stack (levels <= 4) holds the accumulated offset and the
-[t_min, t_max] of the untranslated cell, which clips the crossing test of the shifted children.
+Translations (S+A+T, §4.2, levels <= 4; paper §5.3's second stack): a translated child is
+``translate(T(item), t)`` in its parent's slot frame. Node positions stay in their own aligned
+frame; the frame's world offset (the parent's accumulated transform applied to t, summed down the
+path) moves every plane, and the child is clipped to its untranslated cell through a window
+[lo, hi] of ray times that bounds the crossing test. Times stay those of integer world planes,
+and a voxel inside a cell has its interval inside the cell's (monotone times), so the hits are
+exactly those of the DDA through the decoded voxels. Offsets and windows of levels <= 4 ride on a
+second short stack (:mod:`render._lanes`).
 """
 
 from __future__ import annotations
@@ -75,9 +79,11 @@ class Scene:
     word base, table base, Huffman base, Huffman bits (4·levels), starting at lookup_base int32
     (5,); perms int32 (G·8,), inverse int32 (G,);
     ray_tid int32
-    (G·8,) (``inverse[a] ∘ mirror s``); bitperm uint8 (G·256,) ((256,) for 8!); root_tid int32 ().
+    (G·8,) (``inverse[a] ∘ mirror s``); bitperm uint8 (G·256,) ((256,) for 8!); linear int32
+    (48·3,) the linear part of each cube transform (world axis i takes ``±t[c & 3]``, minus where
+    ``c & 4``); root_tid int32 ().
     Layout and padding in :mod:`render._nodes`. Static: resolution R, top = log2 R, config (one
-    of ``tsvdag.encoding.CONFIGS``), symmetry, axis, perm8."""
+    of ``tsvdag.encoding.CONFIGS``), symmetry, axis, perm8, translation_level (0: none)."""
 
     words: jax.Array
     mask_base: jax.Array
@@ -88,6 +94,7 @@ class Scene:
     inverse: jax.Array
     ray_tid: jax.Array
     bitperm: jax.Array
+    linear: jax.Array
     root_tid: jax.Array
     resolution: int = dataclasses.field(metadata=dict(static=True), default=4)
     top: int = dataclasses.field(metadata=dict(static=True), default=2)
@@ -95,9 +102,10 @@ class Scene:
     symmetry: bool = dataclasses.field(metadata=dict(static=True), default=False)
     axis: bool = dataclasses.field(metadata=dict(static=True), default=False)
     perm8: bool = dataclasses.field(metadata=dict(static=True), default=False)
+    translation_level: int = dataclasses.field(metadata=dict(static=True), default=0)
 
 
-_META = ("resolution", "top", "config", "symmetry", "axis", "perm8")
+_META = ("resolution", "top", "config", "symmetry", "axis", "perm8", "translation_level")
 jax.tree_util.register_dataclass(
     Scene, data_fields=[f.name for f in dataclasses.fields(Scene) if f.name not in _META], meta_fields=list(_META)
 )
@@ -105,12 +113,6 @@ jax.tree_util.register_dataclass(
 
 def prepare(enc: Encoded) -> Scene:
     """Lay out ``enc`` for the kernel (host work once per scene)."""
-    if getattr(enc, "translation_level", 0):
-        from tsvdag.errors import TsvdagInputError
-
-        raise TsvdagInputError(
-            "ray tracing of S+A+T structures (translated pointers) is not written yet: encode with --method SA"
-        )
     arrays = {k: jnp.asarray(v) for k, v in _nodes.device_tables(enc).items()}
     return Scene(
         **arrays,
@@ -121,6 +123,7 @@ def prepare(enc: Encoded) -> Scene:
         symmetry=bool(enc.symmetry),
         axis=bool(enc.axis),
         perm8=bool(enc.perm8),
+        translation_level=int(enc.translation_level),
     )
 
 

@@ -114,9 +114,19 @@ def test_render_bad_files(tmp_path, capsys):
     assert "bad.tsvdag" in _error(capsys, ["render", str(tmp_path / "bad.tsvdag"), "--out", str(tmp_path / "o.png")])
 
 
-def test_render_refuses_translated_structures(scene_files, tmp_path, capsys):
-    """The traversal does not follow translated pointers yet: a clear error, never a wrong image."""
-    grid, _ = scene_files
+@pytest.mark.parametrize("config", ["base", "tables+huffman"])
+def test_render_translated_structures(scene_files, tmp_path, config):
+    """S+A+T files (translated pointers) render the same image and hits as the S+A file."""
+    grid, files = scene_files
+    dag = build_dag(Bricks.from_dense(grid), "SA+T")
+    assert any(np.any(t != 0) for t in dag.translation)  # the scene really has shifted children
     path = tmp_path / "sat.tsvdag"
-    write_tsvdag(path, encode(build_dag(Bricks.from_dense(grid), "SA+T"), "base"), method="SA+T", group_order=48)
-    assert "S+A+T" in _error(capsys, ["render", str(path), *SIZE, "--out", str(tmp_path / "x.png"), "--quiet"])
+    write_tsvdag(path, encode(dag, config), method="SA+T", group_order=48)
+    out = {}
+    for name, src in (("sat", path), ("sa", files["base"])):
+        argv = ["render", str(src), *SIZE, "--spp", "2", "--bounces", "2", "--out", str(tmp_path / f"{name}.png")]
+        assert main([*argv, "--hits", str(tmp_path / f"{name}.npz"), "--quiet"]) == 0
+        out[name] = (tmp_path / f"{name}.png").read_bytes(), np.load(tmp_path / f"{name}.npz")
+    assert out["sat"][0] == out["sa"][0]
+    for k in ("t", "voxel", "normal"):
+        np.testing.assert_array_equal(out["sat"][1][k], out["sa"][1][k])

@@ -116,10 +116,12 @@ CASES = [
             ("SA", "base"),
             ("SA", "tables+huffman"),
             ("all", "tables+huffman"),
+            ("SA+T", "base"),
+            ("SA+T", "tables+huffman"),
         ],
     ),
-    ("gyroid", 128, [("svdag", "base"), ("ssvdag", "ssvdag"), ("SA", "tables")]),
-    ("primitives", 256, [("svdag", "svdag32"), ("S", "base"), ("SA", "tables+huffman")]),
+    ("gyroid", 128, [("svdag", "base"), ("ssvdag", "ssvdag"), ("SA", "tables"), ("SA+T", "tables")]),
+    ("primitives", 256, [("svdag", "svdag32"), ("S", "base"), ("SA", "tables+huffman"), ("SA+T", "tables+huffman")]),
 ]
 
 
@@ -139,6 +141,33 @@ def test_every_format_matches_the_dda(scene, res, formats):
     assert 0.15 < hits.mean() < 0.9  # the rays test something: both hits and misses
     # every ray family hits something (camera, oblique, axis-aligned, in-plane, edges, grazing)
     assert all(hits[i * (len(hits) // 8) : (i + 1) * (len(hits) // 8)].any() for i in range(7))
+
+
+def _shifted_copies_grid(res: int, seed: int) -> np.ndarray:
+    """Random blobs of 11³, 5³ and 2³ voxels, each stamped at many unaligned places: items at
+    levels 2, 3 and 4 that are translated copies of each other."""
+    rng = np.random.default_rng(seed)
+    grid = np.zeros((res,) * 3, bool)
+    for size, count in ((11, 10), (5, 16), (2, 20)):
+        blob = rng.random((size,) * 3) < 0.4
+        for x, y, z in rng.integers(0, res - size, (count, 3)):
+            grid[x : x + size, y : y + size, z : z + size] |= blob
+    return grid
+
+
+@pytest.mark.parametrize(
+    "level,configs", [(2, ["tables+huffman"]), (3, ["base"]), (4, ["base", "tables", "tables+huffman"])]
+)
+def test_translations_at_every_level_match_the_dda(level, configs):
+    """S+A+T with translations searched up to ``level``: shifted children (nested shifts included)
+    are clipped to their untranslated cells, in every encoding."""
+    grid = _shifted_copies_grid(64, 11)
+    dag = build_dag(Bricks.from_dense(grid), "SA+T", translation_level=level)
+    # children at every level 2..level are shifted somewhere (translation[i]: children at level i + 2)
+    assert all(np.any(dag.translation[i] != 0) for i in range(level - 1))
+    origin, direction = _rays(64, TILE, seed=level)
+    for config in configs:
+        _check(encode(dag, config), grid, origin, direction, f"SA+T{level} {config}")
 
 
 def test_ray_preparation_is_the_same_in_numpy_and_jax():
