@@ -1,7 +1,8 @@
 """Benchmark: primary rays per second of the traversal kernel (render.traverse, paper §5.3) on
-the bunny at 2048³, 1920x1080, for SVDAG32, SSVDAG, and the paper's SA encoding (base and
-tables+Huffman). One pinhole camera outside the grid looks at the centre (fov 40°); every format
-must return the same hits. Each device count runs in its own process (JAX fixes the CPU device
+the bunny at 2048³, 1920x1080, for SVDAG32, SSVDAG, and the paper's encoding of S+A and S+A+T
+(base and tables+Huffman). One pinhole camera outside the grid looks at the centre (fov 40°);
+every format must return the same hits. The structures are built and encoded once (into a
+temporary directory); each device count then runs in its own process (JAX fixes the CPU device
 count at start-up). Compile time (first call) is reported apart; run times are the median of
 --repeats calls after it. The machine's 1-minute load average is recorded with every format:
 other processes on the 2 cores slow the 2-device runs most.
@@ -17,6 +18,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,7 +27,14 @@ from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
-FORMATS = [("svdag", "svdag32"), ("ssvdag", "ssvdag"), ("SA", "base"), ("SA", "tables+huffman")]
+FORMATS = [
+    ("svdag", "svdag32"),
+    ("ssvdag", "ssvdag"),
+    ("SA", "base"),
+    ("SA", "tables+huffman"),
+    ("SA+T", "base"),
+    ("SA+T", "tables+huffman"),
+]
 VIEW = (0.75, 0.55, 1.0)  # from +x, +y, +z, slightly above (y is up)
 
 
@@ -48,6 +57,26 @@ def camera_rays(resolution: int, width: int, height: int, fov: float = 40.0, dis
     return np.broadcast_to(eye, d.shape).astype(np.float32), d.astype(np.float32), eye
 
 
+def _file(directory: str, method: str, config: str) -> Path:
+    return Path(directory) / f"{method.replace('+', '')}_{config.replace('+', '_')}.tsvdag"
+
+
+def build_files(scene: str, res: int, formats: list, directory: str) -> None:
+    """Build and encode every format once, as .tsvdag files in ``directory``."""
+    import tsvdag
+    from tsvdag.encoding import encode
+    from tsvdag.fileformat import write_tsvdag
+
+    dag = tsvdag.read_svo(REFERENCE / f"{scene}_{res}.svo")
+    built = {"svdag": dag}
+    for method, config in formats:
+        if method not in built:
+            t0 = time.perf_counter()
+            built[method] = tsvdag.build_dag(dag, method)
+            print(f"built {method} in {time.perf_counter() - t0:.1f}s", flush=True)
+        write_tsvdag(_file(directory, method, config), encode(built[method], config), method=method, group_order=48)
+
+
 def measure(args) -> dict:
     """One process, ``args.devices`` CPU devices: every format on the same frame."""
     from render.traverse import configure_cpu
@@ -55,19 +84,16 @@ def measure(args) -> dict:
     configure_cpu(args.devices)  # before any JAX computation
     import jax
 
-    import tsvdag
     from render.traverse import LANES, devices_for_trace, prepare, trace
-    from tsvdag.encoding import encode
+    from tsvdag.fileformat import read_tsvdag
 
     scene, res = args.scene.split(":")
     res = int(res)
-    dag = tsvdag.read_svo(REFERENCE / f"{scene}_{res}.svo")
-    built = {"svdag": dag, "ssvdag": tsvdag.build_dag(dag, "ssvdag"), "SA": tsvdag.build_dag(dag, "SA")}
     origin, direction, eye = camera_rays(res, args.width, args.height)
     n = origin.shape[0]
     results, reference = [], None
-    for method, config in FORMATS:
-        enc = encode(built[method], config)
+    for method, config in args.formats:
+        enc = read_tsvdag(_file(args.files, method, config))[0]
         sc = prepare(enc)
         t0 = time.perf_counter()
         _, voxel, _ = trace(sc, origin, direction)
@@ -114,17 +140,24 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=1080)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--devices", type=int, nargs="+", default=[1, 2], help="CPU device counts to run")
+    ap.add_argument("--formats", nargs="+", default=[f"{m}:{c}" for m, c in FORMATS], help="METHOD:ENCODING")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--files", help=argparse.SUPPRESS)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "traverse.json"))
     args = ap.parse_args()
+    args.formats = [tuple(f.split(":")) for f in args.formats]
     if args.child:
         args.devices = args.devices[0]
         print("RESULT " + json.dumps(measure(args)))
         return
     results, info = [], {}
+    files = tempfile.TemporaryDirectory()
+    scene, res = args.scene.split(":")
+    build_files(scene, int(res), args.formats, files.name)
     for devices in args.devices:
         cmd = [sys.executable, __file__, "--child", "--devices", str(devices), "--scene", args.scene]
         cmd += ["--width", str(args.width), "--height", str(args.height), "--repeats", str(args.repeats)]
+        cmd += ["--files", files.name, "--formats", *(f"{m}:{c}" for m, c in args.formats)]
         out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
         info = json.loads(next(line for line in out.splitlines() if line.startswith("RESULT "))[7:])
         base = next(r for r in info["results"] if r["encoding"] == "svdag32")["frame_s"]
