@@ -100,8 +100,10 @@ def device_tables(enc: Encoded) -> dict:
     )
     from tsvdag.decoding import CUBE_AXES, CUBE_SIGNS
 
-    # the linear part of cube transform a (translations, §4.2): world axis i takes ±t[axis]
-    linear = (CUBE_AXES | ((CUBE_SIGNS < 0) << 2)).astype(np.int32).reshape(-1)
+    # the linear part of cube transform a (translations, §4.2): world axis i takes ±t[axis],
+    # 3 bits per axis (axis | negated << 2) in one int32, so one gather serves all three axes
+    code = CUBE_AXES | ((CUBE_SIGNS < 0) << 2)
+    linear = (code[:, 0] | (code[:, 1] << 3) | (code[:, 2] << 6)).astype(np.int32)
     return dict(
         words=_pad(words, max(bucket(words.shape[0]), 2 * LOOKUP_MIN)),  # >= 1 MB: see _lookup
         mask_base=np.int32(mask_base),
@@ -316,7 +318,8 @@ def descend(s, level, off, acc, header, slot):
     child = jnp.where(to_node, child_base + index, index)
     child_acc = _compose(s, acc, tid)
     if s.translation_level:
-        code = [s.linear[acc * 3 + a] for a in range(3)]
+        lin = s.linear[acc]
+        code = [lin >> (3 * a) for a in range(3)]
         t = tuple(jnp.where(is_node, _pick(t, c & 3) * (1 - ((c >> 1) & 2)), 0) for c in code)
     return jnp.where(is_node, child, off * 8 + slot), jnp.where(is_node, child_acc, acc), t
 

@@ -80,8 +80,8 @@ class Scene:
     (5,); perms int32 (G·8,), inverse int32 (G,);
     ray_tid int32
     (G·8,) (``inverse[a] ∘ mirror s``); bitperm uint8 (G·256,) ((256,) for 8!); linear int32
-    (48·3,) the linear part of each cube transform (world axis i takes ``±t[c & 3]``, minus where
-    ``c & 4``); root_tid int32 ().
+    (48,) the linear part of each cube transform (world axis i takes ``±t[c & 3]``, minus where
+    ``c & 4``, with c = bits 3i..3i+2); root_tid int32 ().
     Layout and padding in :mod:`render._nodes`. Static: resolution R, top = log2 R, config (one
     of ``tsvdag.encoding.CONFIGS``), symmetry, axis, perm8, translation_level (0: none)."""
 
