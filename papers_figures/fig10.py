@@ -27,8 +27,8 @@ from _common import ROOT, SCENES, parser, timed, write
 
 import tsvdag
 from render.camera import default_camera
-from render.pathtrace import FrameRenderer, sample_key
-from render.traverse import intersect, prepare
+from render.pathtrace import FrameRenderer, sample_key, shading
+from render.traverse import configure_cpu, intersect, prepare
 from tsvdag.encoding import encode
 
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
@@ -64,7 +64,7 @@ def _source(scene: str, resolution: int):
 
 
 def _time_format(scene, resolution, camera, args) -> tuple[dict, np.ndarray]:
-    fr = FrameRenderer(intersect, scene, args.width, args.height, BOUNCES, resolution=resolution)
+    fr = FrameRenderer(intersect, scene, args.width, args.height, BOUNCES, shading=shading(resolution=resolution))
     compile_s = fr.compile(camera)
     hits = fr.primary(camera)
     t, voxel = np.asarray(hits.t), np.asarray(hits.voxel)
@@ -108,6 +108,7 @@ def plot(path: Path, raw: dict, labels: list[str], title: str) -> None:
 
 
 def main() -> None:
+    configure_cpu()  # one JAX device per core (frames are spread over them), before any JAX computation
     ap = parser("Fig. 10: path-traced frame time per format", 2048)
     ap.set_defaults(scenes=["bunny", "dragon"])
     ap.add_argument("--width", type=int, default=1920)
@@ -161,7 +162,7 @@ def main() -> None:
     header = ["scene", "resolution", "format", "bytes", "frame ms", "primary Mrays/s", "compile s"]
     import jax
 
-    device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
+    device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind} x{len(jax.devices())}"
     notes = (
         f"{args.width}x{args.height}, 1 spp, {BOUNCES} bounces, constant environment, median of {args.repeats} "
         f"frames after a warm-up, compile apart (0 s: reused from a scene with the same padded sizes); "

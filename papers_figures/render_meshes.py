@@ -27,8 +27,8 @@ from _common import ROOT, SCENES
 import tsvdag
 from render.camera import DEFAULT_UP, DEFAULT_VIEW, frame_bounds
 from render.image import write_png
-from render.pathtrace import FrameRenderer, to_srgb
-from render.traverse import intersect, prepare
+from render.pathtrace import FrameRenderer, shading, to_srgb
+from render.traverse import configure_cpu, intersect, prepare
 from tsvdag.encoding import encode
 
 MESHES = ["bunny", "dragon", "armadillo", "tower", "bunny_watertight"]
@@ -41,6 +41,7 @@ GRADIENT = 0.8
 
 
 def main() -> None:
+    configure_cpu()  # one JAX device per core (frames are spread over them), before any JAX computation
     ap = argparse.ArgumentParser(description="Path-traced renders of the shared meshes (Figs. 1, 9 style)")
     ap.add_argument("meshes", nargs="*", default=MESHES, help=f"names ({', '.join(MESHES)}) or mesh files")
     ap.add_argument("--resolution", type=int, default=512)
@@ -71,17 +72,8 @@ def main() -> None:
         build_s = time.perf_counter() - t0
         view, up = VIEWS.get(name, (DEFAULT_VIEW, DEFAULT_UP))
         camera = frame_bounds(lo, hi, view=view, up=up, margin=1.0)
-        renderer = FrameRenderer(
-            intersect,
-            prepare(enc),
-            args.width,
-            args.height,
-            args.bounces,
-            resolution=enc.resolution,
-            albedo=ALBEDO,
-            background=BACKGROUND,
-            gradient=GRADIENT,
-        )
+        sh = shading(ALBEDO, background=BACKGROUND, gradient=GRADIENT, resolution=enc.resolution)
+        renderer = FrameRenderer(intersect, prepare(enc), args.width, args.height, args.bounces, shading=sh)
         image, frame_s = renderer.render(camera, args.spp)
         label = Path(str(source)).stem if name not in SCENES else name
         path = out / f"render_{label}.png"

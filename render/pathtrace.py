@@ -14,17 +14,27 @@ The kernel is anything with the signature of ``render.traverse.intersect``::
     intersect(scene, origin f32 (N, 3), direction f32 (N, 3)) -> t f32 (N,), voxel i32 (N, 3), normal f32 (N, 3)
 
 (t along the normalised direction, -1 / -1 / 0 on a miss; the grid spans [0, R]³). It is a static
-argument of the one jitted frame function here, the scene a pytree argument, so one (kernel,
-width, height, tile) compiles once and every camera, seed, sample index, bounce count, albedo and
-light reuses it; the primary pass (depth, normals, hits) is the same function without jitter
-and bounces. Rays run in tiles of ``tile`` under ``lax.map``, so memory is bounded by the tile
-(the frame's ray arrays themselves are H·W·3 floats).
+argument of the one frame function here, the scene a pytree argument, so one (kernel, width,
+height, tile, scene shapes) compiles once (``render.traverse.compile_unsplit``) and every camera,
+seed, sample index, bounce count and :class:`Shading` reuses it; the primary pass (depth,
+normals, hits) is the same function without jitter and bounces.
+
+The frame's rays are dealt to every local device in blocks of ``render.traverse.DEAL`` rays,
+round robin (``shard_map``, the scene replicated). Each device runs its share in chunks of up to
+CHUNK_TILES tiles under ``lax.map``, so memory is bounded by the chunk (about 70 bytes a ray; the
+frame's ray arrays themselves are H·W·3 floats). Within a chunk, every segment (the primary one,
+then each bounce) gathers the paths still alive, in pixel order, and traces only them, in tiles
+of ``tile`` rays: after the primary segment most paths of a frame have ended in the sky, and
+tracing them parked would cost almost as much as the live ones (bunny 2048³, 1080p, 4 bounces,
+2 CPU devices: 1.29 s a frame before, 0.79 s after). A ray's random numbers are keyed by its
+pixel index and segment alone, so an image is bit for bit the same for any device count, tile
+and chunk.
 
 Bounce origins: the hit face lies on the integer plane voxel[k] + (n_k > 0) of the normal's axis
 k; the next ray starts exactly ε in front of it (ε = R·2⁻¹⁸, 32 float32 ulps at the grid's far
 side, so the kernel's own rounding cannot put it back inside its voxel), its other coordinates
-clamped into the face's square inset by ε. Finished paths are parked outside the grid pointing
-away, so the kernel rejects them at once.
+clamped into the face's square inset by ε. Finished paths that share a tile with live ones are
+parked outside the grid pointing away, so the kernel rejects them at once.
 """
 
 from __future__ import annotations
@@ -36,13 +46,16 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh, PartitionSpec
 
 from render.camera import Camera, primary_rays
+from render.traverse import DEAL, compile_unsplit, devices_for_trace
 
 DEFAULT_BOUNCES = 4
 DEFAULT_ALBEDO = 0.8
 DEFAULT_ENV = 1.0
 MAX_TILE = 1 << 16
+CHUNK_TILES = 16  # a device runs its share in chunks of up to 16 tiles (memory ~70 bytes per ray of a chunk)
 OFFSET_SCALE = 2.0**-18  # ε = R · OFFSET_SCALE
 _PARK_ORIGIN = -1.0  # (-1, -1, -1) + direction (-1, -1, -1): outside [0, R]³, moving away
 
@@ -91,14 +104,6 @@ def bounce_origin(voxel: jax.Array, normal: jax.Array, point: jax.Array, eps: ja
     return jnp.where(on_axis, face + normal * eps, inside)
 
 
-def _tiles(x: jax.Array, tile: int) -> jax.Array:
-    """(N, ...) -> (ceil(N / tile), tile, ...), zero padded."""
-    n = x.shape[0]
-    count = -(-n // tile)
-    pad = [(0, count * tile - n)] + [(0, 0)] * (x.ndim - 1)
-    return jnp.pad(x, pad).reshape(count, tile, *x.shape[1:])
-
-
 class Hits(NamedTuple):
     """Primary rays and their first hits: origin, direction float32 (H, W, 3) (unit); t float32
     (H, W) (-1 = miss); voxel int32 (H, W, 3) (-1 on a miss); normal float32 (H, W, 3) (0 on a miss)."""
@@ -133,7 +138,11 @@ class Shading(NamedTuple):
 
 
 def shading(albedo=DEFAULT_ALBEDO, env=DEFAULT_ENV, background=None, sky_up=(0, 1, 0), gradient=0.0, *, resolution):
-    """:class:`Shading` from floats or RGB triples; background None: the environment itself."""
+    """:class:`Shading` from floats or RGB triples: albedo float or (3,); env the environment
+    radiance, float or (3,); background what primary rays that miss see (None: the environment;
+    a darker one only sets the model off in figures); sky_up and gradient: 0 for the constant
+    environment (the paper's), up to 1 for a sky brighter towards sky_up; resolution R of the grid
+    [0, R]³ (it scales ε)."""
 
     def rgb(x):
         return np.broadcast_to(np.asarray(x, np.float32), (3,)).copy()
@@ -144,14 +153,41 @@ def shading(albedo=DEFAULT_ALBEDO, env=DEFAULT_ENV, background=None, sky_up=(0, 
     return Shading(rgb(albedo), rgb(env), back, sky, np.asarray(resolution, np.float32))
 
 
-def _trace_paths(intersect, scene, origin, direction, key, bounces, sh: Shading):
-    """One path per ray (origin, unit direction f32 (T, 3)) with at most ``bounces`` (int32 ())
-    bounces: radiance float32 (T, 3) and the primary hits (t, voxel, normal)."""
-    eps = surface_offset(sh.resolution)
-    park_o = jnp.full_like(origin, _PARK_ORIGIN)
-    park_d = jnp.full_like(direction, -(3**-0.5))
+def ray_uniforms(key: jax.Array, k: jax.Array, index: jax.Array) -> jax.Array:
+    """Two uniforms float32 (T, 2) in [0, 1) per ray, keyed by (key, segment k, the ray's pixel
+    index int32 (T,)) alone, so an image does not depend on tiles, devices or their count."""
+    kk = jax.random.fold_in(key, k)
+    return jax.vmap(lambda i: jax.random.uniform(jax.random.fold_in(kk, i), (2,), jnp.float32))(index)
 
-    def segment(k, s: _Path) -> _Path:
+
+def _alive_first(alive: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(a permutation int32 (C,) listing the indices of the alive rays (bool (C,)) first, each
+    group in its order, the number alive int32 ()): a stable partition in O(C), no sort (one
+    ``associative_scan``, 2x faster than ``jnp.cumsum`` on XLA:CPU, and one scatter: 5 ms per
+    million rays)."""
+    a = alive.astype(jnp.int32)
+    alive_upto = jax.lax.associative_scan(jnp.add, a)  # inclusive
+    count = alive_upto[-1]
+    i = jnp.arange(a.shape[0], dtype=jnp.int32)
+    dest = jnp.where(alive, alive_upto - 1, count + i - alive_upto)
+    return jnp.zeros_like(a).at[dest].set(i, unique_indices=True), count
+
+
+def _trace_paths(intersect, scene, origin, direction, index, alive, key, bounces, sh: Shading, *, tile: int):
+    """One path per ray of a chunk (origin, unit direction f32 (C, 3), pixel index i32 (C,),
+    alive bool (C,), False for padding) with at most ``bounces`` (int32 ()) bounces: radiance
+    float32 (C, 3) and the primary hits (t, voxel, normal).
+
+    Each segment traces only the chunk's live paths, gathered in their order into tiles of
+    ``tile`` rays (C is a multiple of it): paths that ended (most of a frame's, after the primary
+    segment) cost nothing, where a parked ray would still take a lane of the kernel for a step or
+    two (measured: a pass of 2M parked rays cost 0.125 s, about the time of the live rays'
+    bounce after a 1080p primary pass of the bunny, 11 % hits)."""
+    eps = surface_offset(sh.resolution)
+    park_o = jnp.full((tile, 3), _PARK_ORIGIN, jnp.float32)
+    park_d = jnp.full((tile, 3), -(3**-0.5), jnp.float32)
+
+    def segment(k, s: _Path, index) -> _Path:  # one tile of paths
         t, voxel, normal = intersect(scene, s.origin, s.direction)
         hit = s.alive & (t >= 0)
         escaped = s.alive & (t < 0)
@@ -163,7 +199,7 @@ def _trace_paths(intersect, scene, origin, direction, key, bounces, sh: Shading)
 
         def scatter():
             point = s.origin + jnp.maximum(t, 0)[:, None] * s.direction
-            u = jax.random.uniform(jax.random.fold_in(key, k), (t.shape[0], 2), jnp.float32)
+            u = ray_uniforms(key, k, index)
             o = jnp.where(hit[:, None], bounce_origin(voxel, normal, point, eps), park_o)
             return o, jnp.where(hit[:, None], cosine_sample(normal, u), park_d)
 
@@ -171,10 +207,20 @@ def _trace_paths(intersect, scene, origin, direction, key, bounces, sh: Shading)
         o, d = jax.lax.cond(k < bounces, scatter, lambda: (park_o, park_d))
         return _Path(o, d, s.throughput * sh.albedo, radiance, hit, first)
 
+    def bounce(k, s: _Path) -> _Path:  # segment k of every live path, a tile at a time
+        order, count = _alive_first(s.alive)
+
+        def step(j, s: _Path) -> _Path:
+            ids = jax.lax.dynamic_slice(order, (j * tile,), (tile,))
+            new = segment(k, jax.tree_util.tree_map(lambda x: x[ids], s), index[ids])
+            return jax.tree_util.tree_map(lambda x, y: x.at[ids].set(y, unique_indices=True), s, new)
+
+        return jax.lax.fori_loop(0, (count + tile - 1) // tile, step, s)
+
     n = origin.shape[0]
     first = (jnp.full((n,), -1, jnp.float32), jnp.full((n, 3), -1, jnp.int32), jnp.zeros((n, 3), jnp.float32))
-    start = _Path(origin, direction, jnp.ones_like(origin), jnp.zeros_like(origin), jnp.ones((n,), bool), first)
-    end = jax.lax.fori_loop(0, bounces + 1, segment, start)
+    start = _Path(origin, direction, jnp.ones_like(origin), jnp.zeros_like(origin), alive, first)
+    end = jax.lax.fori_loop(0, bounces + 1, bounce, start)
     return end.radiance, end.first
 
 
@@ -186,10 +232,14 @@ def _camera_arg(camera: Camera) -> Camera:
 TRACE_COUNT = {"frame": 0}
 
 
-@partial(jax.jit, static_argnames=("intersect", "width", "height", "tile"))
-def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width, height, tile):
+def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width, height, tile, devices):
     """(radiance float32 (H, W, 3), Hits) of one sample; jitter float32 () > 0: random offsets
-    within the pixels, else pixel centres; bounces int32 ()."""
+    within the pixels, else pixel centres; bounces int32 ().
+
+    The H·W rays (padded to tiles x devices) are dealt to ``devices`` devices in blocks of DEAL
+    rays, round robin, as ``render.traverse.trace`` does, so that every device gets a similar mix
+    of sky and surface; each runs ``lax.map`` over chunks of up to CHUNK_TILES tiles of its share
+    (the scene is replicated), a chunk's paths segment by segment (:func:`_trace_paths`)."""
     TRACE_COUNT["frame"] += 1
     kj, kp = jax.random.split(key)
     offsets = jax.lax.cond(  # no random numbers for the pixel-centre pass
@@ -198,11 +248,32 @@ def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width
         lambda: jnp.full((height, width, 2), 0.5, jnp.float32),
     )
     origin, direction = primary_rays(camera, width, height, offsets)
-    o = _tiles(origin.reshape(-1, 3), tile)
-    d = _tiles(direction.reshape(-1, 3), tile)
-    keys = jax.random.split(kp, o.shape[0])
-    radiance, (t, voxel, normal) = jax.lax.map(lambda a: _trace_paths(intersect, scene, *a, bounces, sh), (o, d, keys))
     n = width * height
+    tiles = -(-n // (tile * devices))  # per device
+    chunks = -(-tiles // CHUNK_TILES)
+    total = tile * devices * chunks * -(-tiles // chunks)
+    deal = min(DEAL, tile)
+
+    def dealt(x):  # (n, ...) -> (blocks, devices, deal, ...): block b goes to device b % devices
+        x = jnp.pad(x, [(0, total - x.shape[0])] + [(0, 0)] * (x.ndim - 1))
+        return x.reshape(-1, devices, deal, *x.shape[1:])
+
+    index = jnp.arange(total, dtype=jnp.int32).reshape(-1, devices, deal)  # >= n: padding, never traced
+
+    def share(scene, o, d, index, key, bounces, sh):  # this device's blocks, (blocks, 1, deal, ...)
+        parts = tuple(x.reshape(chunks, -1, *x.shape[3:]) for x in (o, d, index, index < n))
+        out = jax.lax.map(lambda a: _trace_paths(intersect, scene, *a, key, bounces, sh, tile=tile), parts)
+        return jax.tree_util.tree_map(lambda x: x.reshape(*index.shape, *x.shape[2:]), out)
+
+    mesh = Mesh(np.array(jax.local_devices()[:devices]), ("d",))
+    spread, rep = PartitionSpec(None, "d"), PartitionSpec()
+    radiance, (t, voxel, normal) = jax.shard_map(
+        share,
+        mesh=mesh,
+        in_specs=(rep, spread, spread, spread, rep, rep, rep),
+        out_specs=spread,
+        check_vma=False,  # the kernel's loop carry starts replicated (zeros) and becomes per-device
+    )(scene, dealt(origin.reshape(n, 3)), dealt(direction.reshape(n, 3)), index, kp, bounces, sh)
 
     def crop(x, *shape):
         return x.reshape(-1, *shape)[:n].reshape(height, width, *shape)
@@ -210,8 +281,25 @@ def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width
     return crop(radiance, 3), Hits(origin, direction, crop(t), crop(voxel, 3), crop(normal, 3))
 
 
-def _frame_args(camera, key, jitter: bool, bounces: int, sh: Shading) -> tuple:
-    return (_camera_arg(camera), key, np.float32(jitter), np.int32(bounces), sh)
+_EXECUTABLES: dict = {}
+
+
+def _executable(intersect, args: tuple, width: int, height: int, tile: int):
+    """(the compiled frame for ``intersect``, these argument shapes, width, height and tile on
+    every local device, seconds spent here): compiled once per process with
+    ``render.traverse.compile_unsplit``, then reused."""
+    t0 = time.perf_counter()
+    devices = devices_for_trace()
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    key = (intersect, tree, tuple(jax.typeof(a) for a in leaves), width, height, tile, devices)
+    if key not in _EXECUTABLES:
+        fn = partial(_frame, intersect, width=width, height=height, tile=tile, devices=devices)
+        _EXECUTABLES[key] = compile_unsplit(jax.jit(fn).lower(*args))
+    return _EXECUTABLES[key], time.perf_counter() - t0
+
+
+def _frame_args(scene, camera, key, jitter: bool, bounces: int, sh: Shading) -> tuple:
+    return (scene, _camera_arg(camera), key, np.float32(jitter), np.int32(bounces), sh)
 
 
 def sample_frame(
@@ -223,34 +311,30 @@ def sample_frame(
     height: int,
     bounces: int = DEFAULT_BOUNCES,
     *,
-    resolution: int,
-    albedo=DEFAULT_ALBEDO,
-    env=DEFAULT_ENV,
-    background=None,
-    gradient=0.0,
+    shading: Shading,
     tile: int | None = None,
 ) -> jax.Array:
     """One path-traced sample of every pixel: linear radiance float32 (H, W, 3).
 
-    key: a jax.random key (one per sample, :func:`sample_key`); albedo: float or float32 (3,);
-    env: the constant environment radiance, float or (3,); background: what primary rays that
-    miss see (default: the environment; a darker one only sets the model off in figures);
-    gradient: 0 for the constant environment, up to 1 for a sky brighter above (y up, see
-    :class:`Shading`); resolution: R of the grid [0, R]³ (it scales ε). Traced once per (intersect, width, height,
-    tile) and scene shapes: cameras, keys, bounces and shading are array arguments.
+    key: a jax.random key (one per sample, :func:`sample_key`); shading: light and material,
+    ``shading(resolution=R)`` for the paper's setup on a grid [0, R]³. Compiled once per
+    (intersect, width, height, tile), scene shapes and device count: cameras, keys, bounces and
+    shading are array arguments.
     """
     tile = tile or default_tile(width * height)
-    sh = shading(albedo, env, background, gradient=gradient, resolution=resolution)
-    args = _frame_args(camera, key, True, bounces, sh)
-    return _frame(intersect, scene, *args, width=width, height=height, tile=tile)[0]
+    args = _frame_args(scene, camera, key, True, bounces, shading)
+    return _executable(intersect, args, width, height, tile)[0](*args)[0]
+
+
+_NO_SHADING = shading(0, 0, resolution=1)  # the primary pass shades nothing
 
 
 def primary_hits(intersect, scene, camera: Camera, width: int, height: int, tile: int | None = None) -> Hits:
     """:class:`Hits` of the rays through the pixel centres (the same compiled frame with no
     jitter and no bounce)."""
     tile = tile or default_tile(width * height)
-    args = _frame_args(camera, sample_key(0, 0), False, 0, shading(0, 0, resolution=1))
-    return _frame(intersect, scene, *args, width=width, height=height, tile=tile)[1]
+    args = _frame_args(scene, camera, sample_key(0, 0), False, 0, _NO_SHADING)
+    return _executable(intersect, args, width, height, tile)[0](*args)[1]
 
 
 def sample_key(seed: int, index: int) -> jax.Array:
@@ -261,7 +345,9 @@ def sample_key(seed: int, index: int) -> jax.Array:
 class FrameRenderer:
     """One (intersect, scene, width, height, tile) compiled ahead of time on first use, so that
     compile time (``compile_time_s``) is measured apart and frame times hold running time only.
-    The same executable serves path-traced samples and the primary pass."""
+    The same executable serves path-traced samples and the primary pass, and is shared by every
+    renderer (and :func:`sample_frame`) of the same kernel, sizes and scene shapes. shading:
+    :class:`Shading`, e.g. ``shading(resolution=R)``, the paper's constant environment."""
 
     def __init__(
         self,
@@ -271,35 +357,30 @@ class FrameRenderer:
         height: int,
         bounces: int = DEFAULT_BOUNCES,
         *,
-        resolution: int,
-        albedo=DEFAULT_ALBEDO,
-        env=DEFAULT_ENV,
-        background=None,
-        gradient=0.0,
+        shading: Shading,
         tile: int | None = None,
     ):
         self.intersect, self.scene = intersect, scene
         self.width, self.height, self.bounces = width, height, bounces
         self.tile = tile or default_tile(width * height)
-        self._shading = shading(albedo, env, background, gradient=gradient, resolution=resolution)
+        self.shading = shading
         self.compile_time_s: float | None = None
         self._compiled = None
 
-    def _executable(self, args: tuple):
-        if self._compiled is None:
-            t0 = time.perf_counter()
-            static = dict(width=self.width, height=self.height, tile=self.tile)
-            self._compiled = _frame.lower(self.intersect, *args, **static).compile()
-            self.compile_time_s = time.perf_counter() - t0
-        return self._compiled
+    def _args(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int) -> tuple:
+        return _frame_args(self.scene, camera, key, jitter, bounces, self.shading)
 
     def _run(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int):
-        args = (self.scene, *_frame_args(camera, key, jitter, bounces, self._shading))
-        return self._executable(args)(*args)
+        args = self._args(camera, key, jitter, bounces)
+        if self._compiled is None:
+            self._compiled, self.compile_time_s = _executable(self.intersect, args, self.width, self.height, self.tile)
+        return self._compiled(*args)
 
     def compile(self, camera: Camera) -> float:
-        """Compile now (running nothing); seconds."""
-        self._executable((self.scene, *_frame_args(camera, sample_key(0, 0), True, self.bounces, self._shading)))
+        """Compile now (running nothing); seconds (close to 0 when another renderer compiled it)."""
+        if self._compiled is None:
+            args = self._args(camera, sample_key(0, 0), True, self.bounces)
+            self._compiled, self.compile_time_s = _executable(self.intersect, args, self.width, self.height, self.tile)
         return self.compile_time_s
 
     def sample(self, camera: Camera, key: jax.Array) -> jax.Array:

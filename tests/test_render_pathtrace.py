@@ -206,14 +206,14 @@ def _inner(mask):
 
 
 BOX = jnp.asarray([[4, 2, 5], [12, 9, 11]], jnp.int32)
+SHADE16 = pt.shading(resolution=16)
 
 
 def test_nothing_hit_gives_exactly_the_environment():
     cam = default_camera(16)
     for env, background in ((1.0, None), (0.7, 0.25)):
-        img = pt.sample_frame(
-            no_hits, None, cam, pt.sample_key(3, 1), W, H, 4, resolution=16, env=env, background=background
-        )
+        sh = pt.shading(env=env, background=background, resolution=16)
+        img = pt.sample_frame(no_hits, None, cam, pt.sample_key(3, 1), W, H, 4, shading=sh)
         want = env if background is None else background
         np.testing.assert_array_equal(np.asarray(img), np.float32(want))
 
@@ -222,7 +222,7 @@ def test_convex_box_every_path_escapes_after_one_bounce():
     cam = default_camera(16, bounds=(BOX[0], BOX[1]))
     for bounces, hit_value in ((0, 0.0), (1, ALBEDO), (4, ALBEDO)):
         img = np.asarray(
-            pt.sample_frame(box_intersect, BOX, cam, pt.sample_key(0, bounces), W, H, bounces, resolution=16)
+            pt.sample_frame(box_intersect, BOX, cam, pt.sample_key(0, bounces), W, H, bounces, shading=SHADE16)
         )
         hits = np.asarray(pt.primary_hits(box_intersect, BOX, cam, W, H).t) >= 0
         assert 0.2 < hits.mean() < 0.9
@@ -238,9 +238,8 @@ def test_frame_traces_once_for_cameras_seeds_bounces_and_shading():
         for seed in (0, 1):
             for bounces, albedo in ((2, 0.8), (3, 0.5)):
                 key = pt.sample_key(seed, i)
-                outs.append(
-                    pt.sample_frame(counting_box_intersect, BOX, cam, key, W, H, bounces, resolution=16, albedo=albedo)
-                )
+                sh = pt.shading(albedo, resolution=16)
+                outs.append(pt.sample_frame(counting_box_intersect, BOX, cam, key, W, H, bounces, shading=sh))
         pt.primary_hits(counting_box_intersect, BOX, cam, W, H)
     assert pt.TRACE_COUNT["frame"] - before_frame == 1 and _TRACED["n"] - before_kernel == 1
     assert not np.array_equal(outs[0], outs[4])  # other camera, other image
@@ -267,7 +266,7 @@ def test_closed_box_seen_from_inside_is_black():
     grid[3:13, 3:13, 3:13] = False  # a hollow shell, one voxel thick
     scene, res = _scene(grid)
     cam = make_camera((8.0, 8.5, 7.5), (3.5, 5.0, 12.0), (0, 1, 0), 100.0)
-    fr = pt.FrameRenderer(intersect, scene, W, H, 4, resolution=res)
+    fr = pt.FrameRenderer(intersect, scene, W, H, 4, shading=pt.shading(resolution=res))
     assert np.all(np.asarray(fr.primary(cam).t) >= 0)
     img, _ = fr.render(cam, spp=2, seed=5)
     np.testing.assert_array_equal(img, 0)
@@ -281,7 +280,7 @@ def test_real_kernel_convex_box_far_out_in_a_65536_grid():
     enc = encode(build_dag(Bricks.from_voxels(vox, 65536), "SA"), "tables+huffman")
     scene = prepare(enc)
     cam = default_camera(65536, bounds=(lo, lo + 4))
-    fr = pt.FrameRenderer(intersect, scene, W, H, 3, resolution=65536)
+    fr = pt.FrameRenderer(intersect, scene, W, H, 3, shading=pt.shading(resolution=65536))
     hits = np.asarray(fr.primary(cam).t) >= 0
     assert 0.2 < hits.mean() < 0.9
     for seed in (0, 1):
@@ -296,7 +295,7 @@ def random_scenes():
     renderers = {}
     for fmt in (("svdag", "svdag32"), ("SA", "tables+huffman")):
         scene, res = _scene(grid, *fmt)
-        renderers[fmt] = pt.FrameRenderer(intersect, scene, W, H, 3, resolution=res)
+        renderers[fmt] = pt.FrameRenderer(intersect, scene, W, H, 3, shading=pt.shading(resolution=res))
     return grid, renderers
 
 
@@ -357,3 +356,57 @@ def test_srgb_png_depth_and_normal_images(tmp_path):
     n = np.array([[[0, 0, 0], [1, 0, 0]], [[0, -1, 0], [0, 0, 1]]], np.float32)
     np.testing.assert_array_equal(normal_image(n, t)[0, 0], 0)
     np.testing.assert_array_equal(normal_image(n, t)[1, 0], [128, 0, 128])
+
+
+# ---------------------------------------------------------------- devices
+
+_TWO_DEVICES = """
+import sys
+import numpy as np
+from render.traverse import configure_cpu
+assert configure_cpu(2)
+import test_render_pathtrace as t
+from render.traverse import devices_for_trace
+assert devices_for_trace() == 2
+np.savez(sys.argv[1], **t._device_check_images())
+print("ok")
+"""
+
+
+def _device_check_images() -> dict:
+    """Images whose bits must not depend on the device count: a path-traced sample and the
+    primary hits of the real kernel (the scene of ``random_scenes``: its compile is shared), and a
+    sample of the analytic box."""
+    scene, res = _scene(_random_grid())
+    cam = parse_camera("eye=-6,20,30,target=8,2,8,fov=50", 16)
+    fr = pt.FrameRenderer(intersect, scene, W, H, 3, shading=pt.shading(resolution=res))
+    out = {"sample": np.asarray(fr.sample(cam, pt.sample_key(5, 2)))}
+    hits = fr.primary(cam)
+    out["t"], out["voxel"], out["normal"] = np.asarray(hits.t), np.asarray(hits.voxel), np.asarray(hits.normal)
+    out["box"] = np.asarray(pt.sample_frame(box_intersect, BOX, cam, pt.sample_key(1, 0), W, H, 2, shading=SHADE16))
+    return out
+
+
+def test_frames_on_two_devices_are_bit_identical():
+    """The frame is dealt over every CPU device (here 2, in a fresh process); random numbers are
+    keyed per pixel, so the images equal those of this (one-device) process bit for bit."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), str(here.parent), os.environ.get("PYTHONPATH", "")]))
+    env.pop("XLA_FLAGS", None)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "two.npz"
+        cmd = [sys.executable, "-c", _TWO_DEVICES, str(path)]
+        r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+        assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr[-3000:]
+        two = dict(np.load(path))
+    one = _device_check_images()
+    assert len(jax.local_devices()) == 1 and one.keys() == two.keys()
+    assert np.mean(one["t"] >= 0) > 0.2 and len(np.unique(one["sample"])) >= 3
+    for k, v in one.items():
+        np.testing.assert_array_equal(two[k], v, err_msg=k)

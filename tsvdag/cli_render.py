@@ -80,7 +80,7 @@ def run(args) -> int:
 
     from render.camera import default_camera, parse_camera
     from render.image import depth_image, normal_image, write_png
-    from render.pathtrace import FrameRenderer, to_srgb
+    from render.pathtrace import FrameRenderer, shading, to_srgb
     from render.traverse import intersect, prepare
     from tsvdag.fileformat import read_tsvdag
 
@@ -88,7 +88,7 @@ def run(args) -> int:
     res = enc.resolution
     camera = parse_camera(args.camera, res) if args.camera else default_camera(res)
     scene = prepare(enc)
-    fr = FrameRenderer(intersect, scene, args.width, args.height, args.bounces, resolution=res)
+    fr = FrameRenderer(intersect, scene, args.width, args.height, args.bounces, shading=shading(resolution=res))
     compile_s = fr.compile(camera)
 
     primary_s = []
