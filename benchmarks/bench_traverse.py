@@ -4,8 +4,9 @@ the bunny at 2048³, 1920x1080, for SVDAG32, SSVDAG, and the paper's encoding of
 every format must return the same hits. The structures are built and encoded once (into a
 temporary directory); each device count then runs in its own process (JAX fixes the CPU device
 count at start-up). Compile time (first call) is reported apart; run times are the median of
---repeats calls after it. The machine's 1-minute load average is recorded with every format:
-other processes on the 2 cores slow the 2-device runs most.
+--repeats rounds after it, every format once per round (interleaved). The machine's 1-minute
+load average is recorded with every format: other processes on the 2 cores slow the 2-device
+runs most.
 
     python benchmarks/bench_traverse.py --repeats 5 --devices 1 2
 """
@@ -91,20 +92,24 @@ def measure(args) -> dict:
     res = int(res)
     origin, direction, eye = camera_rays(res, args.width, args.height)
     n = origin.shape[0]
-    results, reference = [], None
+    # compile and check every format first, then time them in interleaved rounds, so that slow
+    # drift of the machine's load spreads over all formats alike
+    scenes, first, hits = [], [], []
     for method, config in args.formats:
         enc = read_tsvdag(_file(args.files, method, config))[0]
-        sc = prepare(enc)
+        scenes.append((enc, prepare(enc)))
         t0 = time.perf_counter()
-        _, voxel, _ = trace(sc, origin, direction)
-        first_s = time.perf_counter() - t0
-        runs = []
-        for _ in range(args.repeats):
+        hits.append(trace(scenes[-1][1], origin, direction)[1])
+        first.append(time.perf_counter() - t0)
+    runs = [[] for _ in scenes]
+    for _ in range(args.repeats):
+        for k, (_, sc) in enumerate(scenes):
             t0 = time.perf_counter()
-            _, voxel, _ = trace(sc, origin, direction)
-            runs.append(time.perf_counter() - t0)
-        frame_s = statistics.median(runs)
-        reference = voxel if reference is None else reference
+            trace(sc, origin, direction)
+            runs[k].append(time.perf_counter() - t0)
+    results = []
+    for (method, config), (enc, _), voxel, first_s, times in zip(args.formats, scenes, hits, first, runs, strict=True):
+        frame_s = statistics.median(times)
         results.append(
             {
                 "scene": scene,
@@ -118,10 +123,10 @@ def measure(args) -> dict:
                 "first_call_s": first_s,
                 "compile_s": first_s - frame_s,
                 "frame_s": frame_s,
-                "best_frame_s": min(runs),
-                "runs_s": runs,
+                "best_frame_s": min(times),
+                "runs_s": times,
                 "rays_per_s": n / frame_s,
-                "same_hits_as_svdag32": bool(np.array_equal(voxel, reference)),
+                "same_hits_as_svdag32": bool(np.array_equal(voxel, hits[0])),
                 "load_average_1min": os.getloadavg()[0],
             }
         )

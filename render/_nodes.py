@@ -206,17 +206,18 @@ def _level_param(s, depth, k):
 
 
 def _offsets(lo, hi, lt, take):
-    """Read the offset components of a translated pointer (DESIGN §5): for each axis in ``take``
-    (3 bool scalars, in reading order) an ``lt + 1``-bit field biased by 2^lt. Returns the 3
-    components int32 (0 where not taken) and the rest of the value."""
+    """Read the offset components of a translated pointer (DESIGN §5): the components in ``take``
+    (3 bool scalars, in reading order) are consecutive ``lt + 1``-bit fields from bit 0, each
+    biased by 2^lt (at most 15 bits in all, so all within ``lo``). Returns the 3 components int32
+    (0 where not taken) and the rest of the value."""
     bits = (lt + 1).astype(_U32)
     field = (_U32(1) << bits) - _U32(1)
     bias = jnp.left_shift(_I32(1), lt)
-    comps = []
+    comps, at = [], _U32(0)
     for t in take:
-        comps.append(jnp.where(t, (lo & field).astype(_I32) - bias, 0))
-        s_lo, s_hi = _shr(lo, hi, bits)
-        lo, hi = jnp.where(t, s_lo, lo), jnp.where(t, s_hi, hi)
+        comps.append(jnp.where(t, ((lo >> at) & field).astype(_I32) - bias, 0))
+        at = at + jnp.where(t, bits, _U32(0))
+    lo, hi = _shr(lo, hi, at)
     return comps, lo, hi
 
 
