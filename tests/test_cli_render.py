@@ -130,3 +130,19 @@ def test_render_translated_structures(scene_files, tmp_path, config):
     assert out["sat"][0] == out["sa"][0]
     for k in ("t", "voxel", "normal"):
         np.testing.assert_array_equal(out["sat"][1][k], out["sa"][1][k])
+
+
+def test_console_render_uses_every_core(scene_files, tmp_path):
+    """The console script (here ``python -m tsvdag.cli``) runs ``render`` on one CPU device per core."""
+    import os
+    import subprocess
+    import sys
+
+    _, files = scene_files
+    stats = tmp_path / "s.json"
+    argv = ["render", str(files["base"]), *SIZE, "--spp", "1", "--out", str(tmp_path / "o.png"), "--stats", str(stats)]
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    r = subprocess.run([sys.executable, "-m", "tsvdag.cli", *argv, "--quiet"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert json.loads(stats.read_text())["device"].endswith(f" x{cores}")
