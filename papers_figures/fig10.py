@@ -4,10 +4,9 @@ The paper's setup: 1920x1080, one sample per pixel, up to 4 random diffuse bounc
 environment light, no next-event estimation, the same camera for every format of a scene
 (here: the oblique default view framing the occupied voxels). Formats: SVDAG32 (Kämpe), SSVDAG
 (Villanueva) and the paper's 16-bit encoding of S, A and S+A, each without tables or Huffman
-(``base``) and with both (``tables+huffman``); S+A+T joins when it encodes and the traversal
-follows its translations, checked by its primary hits equalling those of the other formats
-exactly (else it is skipped and the JSON says why; for the other formats a difference is a
-bug). Each format is compiled first (reported apart), warmed up once, then timed ``--repeats``
+(``base``) and with both (``tables+huffman``), and the full TSVDAG S+A+T (translations up to
+level 4) in both. Every format's primary hits must equal the others' exactly (a difference is
+a bug and stops the script). Each format is compiled first (reported apart), warmed up once, then timed ``--repeats``
 times: the median is plotted.
 
 Scenes are the authors' ``.svo`` files (``../shared/data/reference/NAME_RES.svo``), else a mesh
@@ -146,11 +145,7 @@ def main() -> None:
             record, voxel = _time_format(scene_dev, res, camera, args)
             reference = voxel if reference is None else reference
             if not np.array_equal(voxel, reference):  # every format stores the same voxels
-                if method != "SA+T":
-                    raise AssertionError(f"{label} {name}: primary hits differ from the other formats")
-                skipped[f"{label} {name}"] = "primary hits differ from the other formats: translations not traced"
-                print(f"skip {label} {name}: {skipped[f'{label} {name}']}")
-                continue
+                raise AssertionError(f"{label} {name}: primary hits differ from the other formats")
             record["build_s"] = build_s[method]
             record.update(method=method, encoding=config, size_bytes=enc.size_bytes)
             raw[label]["formats"][name] = record
