@@ -1,4 +1,5 @@
-"""Writing benchmark results: one JSON file with the machine, Python version and every run."""
+"""Writing benchmark results: one JSON file with the machine, Python version and every run; and
+the shared inputs the benchmarks read."""
 
 from __future__ import annotations
 
@@ -6,6 +7,13 @@ import json
 import platform
 import sys
 from pathlib import Path
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def shared_meshes() -> list[Path]:
+    """Every mesh file (.ply, .obj) of ../shared/data/meshes, sorted by name."""
+    return sorted(p for p in (SHARED / "meshes").iterdir() if p.suffix in (".ply", ".obj"))
 
 
 def write_results(out: str | Path, benchmark: str, results: list, **extra) -> None:

@@ -16,10 +16,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _results import write_results
+from _results import shared_meshes, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-MESHES = ROOT.parent / "shared" / "data" / "meshes"
 FORMATS = [
     ("svdag", "svdag32"),
     ("SA", "tables+huffman"),
@@ -64,7 +63,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "verify_render.json"))
     args = ap.parse_args()
     results = []
-    for mesh in sorted(p for p in MESHES.iterdir() if p.suffix in (".ply", ".obj")):
+    for mesh in shared_meshes():
         for res in args.resolutions:
             bricks = tsvdag.load_input(str(mesh), res).bricks
             grid = bricks.to_dense()

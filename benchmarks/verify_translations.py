@@ -11,10 +11,9 @@ import argparse
 import time
 from pathlib import Path
 
-from _results import write_results
+from _results import shared_meshes, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-MESHES = ROOT.parent / "shared" / "data" / "meshes"
 
 
 def main() -> None:
@@ -27,7 +26,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "verify_translations.json"))
     args = ap.parse_args()
     results = []
-    for mesh in sorted(p for p in MESHES.iterdir() if p.suffix in (".ply", ".obj")):
+    for mesh in shared_meshes():
         for res in args.resolutions:
             bricks = tsvdag.load_input(str(mesh), res).bricks
             svdag = tsvdag.build_svdag(bricks)
