@@ -56,14 +56,6 @@ def _staged(fn, args, go):
     return jax.lax.cond(go, lambda a: fn(*a), lambda a: zeros(), args)
 
 
-def _select(index, values):
-    """values[index] for a tuple of scalars, as a chain of selects (no gather)."""
-    out = values[0]
-    for k in range(1, len(values)):
-        out = jnp.where(index == k, values[k], out)
-    return out
-
-
 # Lane state, one entry per lane; every row is its own (W,) array so that each update is one
 # fusion writing in place. ints: ray index (>= M: idle), level of the node entered next, its
 # origin x, y, z in voxels, its offset (render._nodes), its accumulated transform id, the bit mask
@@ -171,10 +163,10 @@ def _body(s: Scene, rays: tuple, lanes: int, carry):
     lane = jax.vmap
     node = _staged(lane(lambda i, r, t: _node_stage(s, i, r, t)), (ints, ray, trans), go)
     up = node[3]  # (cand, rp, smask, up, top_done)
-    popped = tuple(_select(up, tuple(a[k] for k in range(s.top + 1))) for a in stack)
+    popped = tuple(_nodes.select(up, tuple(a[k] for k in range(s.top + 1))) for a in stack)
     # a popped node above level N has offset 0 and no clip window
     if s.translation_level:
-        popped += tuple(_select(up, (d,) + tuple(a)) for d, a in zip(_NO_SHIFT, tstack, strict=True))
+        popped += tuple(_nodes.select(up, (d,) + tuple(a)) for d, a in zip(_NO_SHIFT, tstack, strict=True))
     choice = _staged(lane(lambda i, n, p, t: _choose_stage(s, i, n, p, t)), (ints, node, popped, trans), go)
     lv, off, acc, header, j, rest, _, smask, miss = choice[:9]
     world = j ^ smask

@@ -321,10 +321,13 @@ def descend(s, level, off, acc, header, slot):
     if s.translation_level:
         lin = s.linear[acc]
         code = [lin >> (3 * a) for a in range(3)]
-        t = tuple(jnp.where(is_node, _pick(t, c & 3) * (1 - ((c >> 1) & 2)), 0) for c in code)
+        t = tuple(select(c & 3, t) * (1 - ((c >> 1) & 2)) for c in code)  # zero unless lt > 0
     return jnp.where(is_node, child, off * 8 + slot), jnp.where(is_node, child_acc, acc), t
 
 
-def _pick(values, index):
-    """values[index] for 3 scalars, as selects."""
-    return jnp.where(index == 0, values[0], jnp.where(index == 1, values[1], values[2]))
+def select(index, values):
+    """values[index] for a tuple of scalars, as a chain of selects (no gather)."""
+    out = values[0]
+    for k in range(1, len(values)):
+        out = jnp.where(index == k, values[k], out)
+    return out

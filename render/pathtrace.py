@@ -49,7 +49,7 @@ import numpy as np
 from jax.sharding import Mesh, PartitionSpec
 
 from render.camera import Camera, primary_rays
-from render.traverse import DEAL, compile_unsplit, devices_for_trace
+from render.traverse import DEAL, compiled, devices_for_trace
 
 DEFAULT_BOUNCES = 4
 DEFAULT_ALBEDO = 0.8
@@ -281,21 +281,18 @@ def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width
     return crop(radiance, 3), Hits(origin, direction, crop(t), crop(voxel, 3), crop(normal, 3))
 
 
-_EXECUTABLES: dict = {}
-
-
 def _executable(intersect, args: tuple, width: int, height: int, tile: int):
     """(the compiled frame for ``intersect``, these argument shapes, width, height and tile on
     every local device, seconds spent here): compiled once per process with
     ``render.traverse.compile_unsplit``, then reused."""
     t0 = time.perf_counter()
     devices = devices_for_trace()
-    leaves, tree = jax.tree_util.tree_flatten(args)
-    key = (intersect, tree, tuple(jax.typeof(a) for a in leaves), width, height, tile, devices)
-    if key not in _EXECUTABLES:
-        fn = partial(_frame, intersect, width=width, height=height, tile=tile, devices=devices)
-        _EXECUTABLES[key] = compile_unsplit(jax.jit(fn).lower(*args))
-    return _EXECUTABLES[key], time.perf_counter() - t0
+    exe, _ = compiled(
+        lambda: partial(_frame, intersect, width=width, height=height, tile=tile, devices=devices),
+        args,
+        ("frame", intersect, width, height, tile, devices),
+    )
+    return exe, time.perf_counter() - t0
 
 
 def _frame_args(scene, camera, key, jitter: bool, bounces: int, sh: Shading) -> tuple:
@@ -370,17 +367,18 @@ class FrameRenderer:
     def _args(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int) -> tuple:
         return _frame_args(self.scene, camera, key, jitter, bounces, self.shading)
 
-    def _run(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int):
-        args = self._args(camera, key, jitter, bounces)
+    def _executable(self, args: tuple):
         if self._compiled is None:
             self._compiled, self.compile_time_s = _executable(self.intersect, args, self.width, self.height, self.tile)
-        return self._compiled(*args)
+        return self._compiled
+
+    def _run(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int):
+        args = self._args(camera, key, jitter, bounces)
+        return self._executable(args)(*args)
 
     def compile(self, camera: Camera) -> float:
         """Compile now (running nothing); seconds (close to 0 when another renderer compiled it)."""
-        if self._compiled is None:
-            args = self._args(camera, sample_key(0, 0), True, self.bounces)
-            self._compiled, self.compile_time_s = _executable(self.intersect, args, self.width, self.height, self.tile)
+        self._executable(self._args(camera, sample_key(0, 0), True, self.bounces))
         return self.compile_time_s
 
     def sample(self, camera: Camera, key: jax.Array) -> jax.Array:

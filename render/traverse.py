@@ -274,15 +274,25 @@ def compile_unsplit(lowered):
 _COMPILED: dict = {}
 
 
+def compiled(make_fn, args: tuple, static: tuple):
+    """``compile_unsplit(jax.jit(make_fn()).lower(*args))``, cached per process by ``static``
+    (what fixes the function) and the argument tree with its shapes and dtypes (arrays, numpy
+    scalars or ``jax.ShapeDtypeStruct``); ``make_fn`` is called only on a miss. Returns the
+    executable and whether it was compiled now."""
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    key = (static, tree, tuple((a.shape, a.dtype) for a in leaves))
+    new = key not in _COMPILED
+    if new:
+        _COMPILED[key] = compile_unsplit(jax.jit(make_fn()).lower(*args))
+    return _COMPILED[key], new
+
+
 def _compiled_trace(scene: Scene, total: int, n_dev: int):
     """The compiled kernel of ``trace`` for this scene's format and array shapes (cached)."""
-    leaves, tree = jax.tree_util.tree_flatten(scene)
-    key = (tree, tuple((a.shape, a.dtype) for a in leaves), total, n_dev)
-    if key not in _COMPILED:
-        _TRACE_COUNT["trace"] += 1
-        spec = jax.ShapeDtypeStruct((total, 3), _F32)
-        _COMPILED[key] = compile_unsplit(jax.jit(_trace_fn(n_dev)).lower(scene, spec, spec))
-    return _COMPILED[key]
+    spec = jax.ShapeDtypeStruct((total, 3), _F32)
+    exe, new = compiled(lambda: _trace_fn(n_dev), (scene, spec, spec), ("trace", n_dev))
+    _TRACE_COUNT["trace"] += new
+    return exe
 
 
 def configure_cpu(devices: int | None = None) -> bool:
