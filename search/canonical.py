@@ -8,22 +8,20 @@ The canonical form of a node is the lexicographically smallest of its |G| images
 are equivalent iff their canonical forms are equal, so the node count of a level is the number
 of G-orbits of its subtrees, independent of which member is kept.
 
-Cost: one batched kernel over (nodes × |G| × 8 slots) per level, run by JAX on fixed-size
-chunks (padded, so compiled code is reused across levels and scenes); the irregular parts
-(unique rows, stabilizer bookkeeping) stay in numpy on the host. Memory is bounded by the
-chunk: CHUNK × |G| × 8 int32 per array.
+Cost: one vectorised numpy pass over (nodes × 8 slots × |G|) per level, in chunks of about
+16 MiB of int64 keys (CHUNK_ELEMENTS), so memory is bounded whatever the scene. Numpy and not a
+jitted kernel: the work is gathers and row minima that XLA:CPU does no faster here (measured:
+bunny 2048³ S+A, 1.3 s against 5.3 s with compilation), and a build that never imports JAX
+starts in a fraction of a second and stays ~200 MiB smaller.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
-CHUNK_ELEMENTS = 1 << 22  # nodes × |G| per kernel call
-_INT_MAX = np.iinfo(np.int32).max
+CHUNK_ELEMENTS = 1 << 21  # nodes × 8 slots × |G| int64 keys per kernel call (16 MiB)
 
 
 @dataclass(frozen=True)
@@ -165,50 +163,54 @@ def canonicalise_leaves(group, leaves: np.ndarray) -> LevelCanon:
     return _finish(group, best[:, None], g_star, alive)
 
 
-@jax.jit
-def _canonical_chunk(cid, t, stab, inv_perms, compose, reps):
+def _rep_table(group, reps: np.ndarray) -> np.ndarray:
+    """rep_of[s·|G| + T, g] = reps[s, g∘T]: the stored transform of pointer (item with
+    stabilizer s, transform T) seen through element g, int64 (S·|G|, |G|). One row gather per
+    child then gives its representatives under every element at once."""
+    return reps[:, group.table.T].reshape(-1, group.order).astype(np.int64)
+
+
+def _slot_sources(group) -> np.ndarray:
+    """src[j, g] = inv_perm_g[j]·|G| + g, int64 (8, |G|): in the image under g, slot j holds the
+    child of slot inv_perm_g[j], whose key under g sits at that flat position of a (8, |G|) row."""
+    inv_perms = np.argsort(group.perms, axis=1)
+    return inv_perms.T.astype(np.int64) * group.order + np.arange(group.order)[None, :]
+
+
+def _canonical_chunk(cid, t, stab, rep_of, src, order: int):
     """Lexicographically smallest image of each node under every group element.
 
     cid, t, stab: int32 (B, 8) child canonical item (-1 = empty), transform index, stabilizer
-    class. inv_perms: int32 (G, 8), slot j of image g takes the child of slot inv_perms[g, j].
-    compose: int32 (G, G). reps: int32 (S, G) coset representatives.
-    Returns the canonical (item, transform) rows int32 (B, 8) each, g* int32 (B,), and the
-    elements reaching the minimum, bool (B, G).
+    class. rep_of: int64 (S·|G|, |G|) from :func:`_rep_table`; src: int64 (8, |G|) from
+    :func:`_slot_sources`. Returns the canonical (item, transform) rows int32 (B, 8) each, g*
+    int32 (B,) (the first element reaching the minimum), and the elements reaching it, bool (B, G).
+
+    Each slot's pointer is one int64 key ``(item + 1) << bits | transform`` (0 = empty), which
+    orders pointers as the (item, transform) pairs, so an image is compared as 8 keys.
     """
-    order = compose.shape[0]
-    g = jnp.arange(order, dtype=jnp.int32)[None, :, None]
-    composed = compose[g, t[:, None, :]]  # (B, G, 8): g∘T_i
-    rep = reps[stab[:, None, :], composed]
-    empty = cid[:, None, :] < 0
-    rep = jnp.where(empty, 0, rep)
-    cid_b = jnp.broadcast_to(cid[:, None, :], rep.shape)
-    src = jnp.broadcast_to(inv_perms[None], rep.shape)
-    img_c = jnp.take_along_axis(cid_b, src, axis=2)
-    img_t = jnp.take_along_axis(rep, src, axis=2)
-    alive = jnp.ones(rep.shape[:2], bool)
-    for j in range(8):
-        for key in (img_c[:, :, j], img_t[:, :, j]):
-            m = jnp.min(jnp.where(alive, key, _INT_MAX), axis=1, keepdims=True)
-            alive &= key == m
-    g_star = jnp.argmax(alive, axis=1).astype(jnp.int32)
-    pick = g_star[:, None, None]
-    canon_c = jnp.take_along_axis(img_c, pick, axis=1)[:, 0]
-    canon_t = jnp.take_along_axis(img_t, pick, axis=1)[:, 0]
+    bits = max(1, (order - 1).bit_length())
+    b = cid.shape[0]
+    key = rep_of[stab.astype(np.int64) * order + t]  # (B, 8, G): transform of slot i under g
+    key |= (cid.astype(np.int64) + 1)[:, :, None] << bits
+    key[cid < 0] = 0
+    flat = key.reshape(b, 8 * order)
+    alive = np.ones((b, order), bool)
+    best = np.empty((b, 8), np.int64)
+    top = np.iinfo(np.int64).max
+    for j in range(8):  # lexicographic: narrow the elements reaching the minimum slot by slot
+        col = flat[:, src[j]]  # (B, G): key at image slot j
+        smallest = np.where(alive, col, top).min(axis=1)
+        alive &= col == smallest[:, None]
+        best[:, j] = smallest
+    g_star = alive.argmax(axis=1).astype(np.int32)
+    canon_c = ((best >> bits) - 1).astype(np.int32)
+    canon_t = (best & ((1 << bits) - 1)).astype(np.int32)
     return canon_c, canon_t, g_star, alive
 
 
-def _bucket(n: int) -> int:
-    return max(64, 1 << max(n - 1, 0).bit_length())
-
-
-def _chunk_size(n: int, order: int) -> int:
-    """Rows per kernel call: one of three sizes per group, so at most three compilations."""
-    full = max(1, CHUNK_ELEMENTS // order)
-    full = 1 << (full.bit_length() - 1)
-    for size in (max(1, full >> 8), max(1, full >> 4)):
-        if n <= size:
-            return size
-    return full
+def _chunk_rows(order: int) -> int:
+    """Nodes per kernel call: (B, 8, |G|) int64 keys of about 16 MiB, so memory stays bounded."""
+    return max(1, CHUNK_ELEMENTS // (8 * order))
 
 
 def canonicalise_nodes(
@@ -224,27 +226,14 @@ def canonicalise_nodes(
     if n == 0:
         return empty_level(group, 16, np.int32)
     order = group.order
-    inv_perms = np.argsort(group.perms, axis=1).astype(np.int32)
-    compose = jnp.asarray(group.table, dtype=jnp.int32)
-    reps_j = jnp.asarray(_pad_rows(reps, _bucket(reps.shape[0])))
-    chunk = _chunk_size(n, order)
+    rep_of, src = _rep_table(group, reps), _slot_sources(group)
+    chunk = _chunk_rows(order)
     rows = np.empty((n, 16), np.int32)
     g_star = np.empty(n, np.int32)
     alive = np.empty((n, order), bool)
     for start in range(0, n, chunk):
-        stop = min(start + chunk, n)
-        args = [_pad_rows(a[start:stop], chunk) for a in (child_item, child_transform, child_stab)]
-        args[0][stop - start :] = -1
-        c, t, gs, al = _canonical_chunk(*args, inv_perms, compose, reps_j)
-        k = stop - start
-        rows[start:stop, 0::2] = np.asarray(c)[:k]
-        rows[start:stop, 1::2] = np.asarray(t)[:k]
-        g_star[start:stop] = np.asarray(gs)[:k]
-        alive[start:stop] = np.asarray(al)[:k]
+        part = slice(start, min(start + chunk, n))
+        c, t, gs, al = _canonical_chunk(child_item[part], child_transform[part], child_stab[part], rep_of, src, order)
+        rows[part, 0::2], rows[part, 1::2] = c, t
+        g_star[part], alive[part] = gs, al
     return _finish(group, rows, g_star, alive)
-
-
-def _pad_rows(a: np.ndarray, rows: int) -> np.ndarray:
-    out = np.zeros((rows,) + a.shape[1:], np.int32)
-    out[: a.shape[0]] = a
-    return out

@@ -138,12 +138,16 @@ def test_invariance_statistics():
     assert all(c[0] == n for c, n in zip(per_level, built.level_counts(), strict=True))  # identity fixes all
 
 
-def test_kernel_compiles_for_few_shapes():
-    """Padding to bucket sizes: two scenes of different sizes reuse the compiled kernel."""
-    from search.canonical import _canonical_chunk
+def test_canonical_kernel_does_not_depend_on_the_chunk_size(monkeypatch):
+    """Chunks are independent: a build cut into chunks of one node equals the default one."""
+    from search import canonical
 
-    before = _canonical_chunk._cache_size()
-    for seed, res in [(0, 64), (1, 128)]:
-        grid = np.random.default_rng(seed).random((res,) * 3) < 0.02
-        build_dag(Bricks.from_dense(grid), "SA")
-    assert _canonical_chunk._cache_size() - before <= 4
+    grid = np.random.default_rng(3).random((64,) * 3) < 0.03
+    bricks = Bricks.from_dense(grid)
+    whole = build_dag(bricks, "SA")
+    monkeypatch.setattr(canonical, "CHUNK_ELEMENTS", 8 * 48)  # one node per chunk
+    assert canonical._chunk_rows(48) == 1
+    tiny = build_dag(bricks, "SA")
+    assert tiny.level_counts() == whole.level_counts()
+    for a, b in zip(tiny.child_item + tiny.child_transform, whole.child_item + whole.child_transform, strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -53,8 +53,19 @@ class DeviceEncoding:
     compose: jax.Array
 
 
+def _bucket(*arrays: np.ndarray) -> int:
+    """One power-of-two length for all the variable-size arrays of a scene, so that one compiled
+    kernel per (depth, format, bucket) serves every scene size (and a cold process finds it on disk)."""
+    return max(1024, 1 << max(max(a.shape[0] for a in arrays) - 1, 0).bit_length())
+
+
+def _padded(a: np.ndarray, size: int) -> np.ndarray:
+    return np.concatenate([a, np.zeros(size - a.shape[0], a.dtype)])
+
+
 def to_device(enc: Encoded) -> DeviceEncoding:
-    """Concatenate the levels (top level first) and split 64-bit values into halves."""
+    """Concatenate the levels (top level first), split 64-bit values into halves, and pad every
+    variable-size array to one power-of-two length (:func:`_bucket`)."""
     from groups import named_group
     from tsvdag.huffman import canonical_codes, decode_table
 
@@ -82,6 +93,10 @@ def to_device(enc: Encoded) -> DeviceEncoding:
     cube = named_group("all" if enc.perm8 else "SA")
     compose = cube.table if cube.table is not None else np.zeros((1, 1), np.int32)  # 8!: composed in-kernel
     leaves = np.append(enc.leaves.astype(np.uint64), np.uint64(0))  # a zero leaf pads empty grids
+    huff_symbol = np.concatenate(symbols + [np.zeros(1, np.int32)])
+    huff_length = np.concatenate(lengths + [np.zeros(1, np.int32)])
+    size = _bucket(words, table, leaves, huff_symbol)
+    words, table, leaves = _padded(words, size), _padded(table, size), _padded(leaves, size)
     return DeviceEncoding(
         words=jnp.asarray(words),
         level_base=jnp.asarray(level_base),
@@ -90,8 +105,8 @@ def to_device(enc: Encoded) -> DeviceEncoding:
         table_base=jnp.asarray(table_base),
         leaf_lo=jnp.asarray((leaves & np.uint64(0xFFFFFFFF)).astype(np.uint32)),
         leaf_hi=jnp.asarray((leaves >> np.uint64(32)).astype(np.uint32)),
-        huff_symbol=jnp.asarray(np.concatenate(symbols + [np.zeros(1, np.int32)])),
-        huff_length=jnp.asarray(np.concatenate(lengths + [np.zeros(1, np.int32)])),
+        huff_symbol=jnp.asarray(_padded(huff_symbol, size)),
+        huff_length=jnp.asarray(_padded(huff_length, size)),
         huff_base=jnp.asarray(np.array(h_base, np.int32)),
         huff_bits=jnp.asarray(np.array(h_bits, np.int32)),
         perms=jnp.asarray(cube.perms.astype(np.int32)),
