@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsvdag.dag import EMPTY, SVDAG
+from tsvdag.dag import EMPTY, SVDAG, level_bar
 
 _MIRRORS = np.arange(8)
 
@@ -109,12 +109,19 @@ def _match_level(keys: np.ndarray, extended: bool):
     return item_handle, t, reps, _tracked(stab, extended)
 
 
-def build_ssvdag(svdag: SVDAG, extended: bool = True):
+def build_ssvdag(svdag: SVDAG, extended: bool = True, progress: bool = False):
     """SSVDAG of an SVDAG read in its stored order; returns a TransformDAG over the group S.
 
     extended=True is the fixed 7-bit invariance (counts equal TSVDAG-S), False the original
-    3-bit invariance of Villanueva et al.
+    3-bit invariance of Villanueva et al. ``progress``: a bar over the levels on stderr.
     """
+    name = "ssvdag" if extended else "ssvdag-original"
+    with level_bar(progress, len(svdag.nodes) + 1, f"build {name}") as bar:
+        return _match_levels(svdag, extended, bar)
+
+
+def _match_levels(svdag: SVDAG, extended: bool, bar):
+    """The level loop of :func:`build_ssvdag`, bottom-up; ``bar`` ticks per level."""
     from groups import named_group
     from tsvdag.transform_dag import Stabilizers, TransformDAG
 
@@ -126,6 +133,7 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
     leaves = svdag.leaves[reps]
     stabilizers = [Stabilizers.from_masks(stab)]
     items, transforms = [], []
+    bar.update()
     for rows in svdag.nodes:
         empty = rows == EMPTY
         safe = np.where(empty, -1, rows)  # -1 reads the padding: a level may have no items
@@ -137,6 +145,7 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True):
         items.append(ptr[reps].astype(np.int32))
         transforms.append(t[reps].astype(np.int32))
         stabilizers.append(Stabilizers.from_masks(stab))
+        bar.update()
     return TransformDAG(
         svdag.resolution, group, leaves, tuple(items), tuple(transforms), int(mirror[0]), tuple(stabilizers)
     )

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
+
+from tsvdag import compile_cache
+
+# Subprocesses (the CLI, scripts) and this process share JAX's persistent compilation cache, as
+# users do: a kernel compiled once loads from disk in every later process, and in later runs.
+# It lives beside the checkout (ignored by git), not in the user's cache, unless TSVDAG_CACHE_DIR says.
+os.environ.setdefault(compile_cache.ENV_DIR, str(Path(__file__).resolve().parents[1] / ".cache" / "jax"))
+compile_cache.configure()
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 MESHES = SHARED / "meshes"

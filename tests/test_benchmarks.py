@@ -6,9 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_bench_render_smoke(tmp_path):
     out = tmp_path / "render.json"
     cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_render.py"), "--scene", "scene:gyroid:32"]

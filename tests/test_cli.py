@@ -103,6 +103,7 @@ def test_encode_info_decode_query(tmp_path, capsys):
         assert info["encoding"] == encoding and info["resolution"] == 32
         assert main(["decode", str(out), "--out", str(tmp_path / "d.npy")]) == 0
         assert np.array_equal(np.sort(np.load(tmp_path / "d.npy"), axis=0), np.sort(np.argwhere(grid), axis=0))
+        assert capsys.readouterr().out == f"{int(grid.sum()):,} voxels -> {tmp_path / 'd.npy'}\n"
         x, y, z = np.argwhere(grid)[0]
         assert main(["query", str(out), str(x), str(y), str(z)]) == 0
         assert capsys.readouterr().out.strip() == "1"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from conftest import MESH_FILES, REFERENCE, need, shared_mesh
 
-from tsvdag import Bricks, build_dag, build_svdag, expand, read_svo, voxelize_mesh
+from tsvdag import Bricks, build_dag, build_svdag, expand, make_scene, read_svo, voxelize_mesh
 from tsvdag import decode as tsvdag_decode
 from tsvdag.decoding import decode_encoded
 from tsvdag.encoding import bit_width, encode
@@ -12,7 +12,13 @@ from tsvdag.fileformat import read_tsvdag, write_tsvdag
 from tsvdag.query import query, to_device
 from tsvdag.stats import svdag32_bytes
 
-REFERENCE_FILES = [("bunny", r) for r in (256, 512, 1024, 2048, 4096)] + [("dragon", r) for r in (256, 512, 1024, 2048)]
+SLOW = pytest.mark.slow  # heavy oracle cases: python -m pytest -m slow
+REFERENCE_FILES = [
+    pytest.param(scene, res, marks=SLOW) if res >= 1024 else (scene, res)
+    for scene, top in (("bunny", 4096), ("dragon", 2048))
+    for res in (256, 512, 1024, 2048, 4096)
+    if res <= top
+]
 CONFIGS_OF = {
     "svdag": ["base", "tables", "tables+huffman", "svdag32"],
     "S": ["base", "tables", "tables+huffman", "ssvdag"],
@@ -62,10 +68,13 @@ def _check_round_trip(structure, bricks, config, dense=None, path=None):
     assert not query(enc, empty, device).any(), config
 
 
-@pytest.mark.parametrize("name", sorted(MESH_FILES))
-@pytest.mark.parametrize("res", [256, 512])
+@pytest.mark.parametrize(
+    "name,res",
+    [("scene:primitives", 64), ("scene:gyroid", 32)]
+    + [pytest.param(name, res, marks=SLOW) for res in (256, 512) for name in sorted(MESH_FILES)],
+)
 def test_round_trip_every_method_and_config(name, res, tmp_path):
-    v, f = shared_mesh(name)
+    v, f = make_scene(name.removeprefix("scene:")) if name.startswith("scene:") else shared_mesh(name)
     bricks = voxelize_mesh(v, f, res)
     dense = bricks.to_dense()
     svdag = build_svdag(bricks)

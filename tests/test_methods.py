@@ -11,7 +11,13 @@ from tsvdag import Bricks, build_svdag, expand, read_svo, voxelize_mesh
 from tsvdag.methods import build_dag, decode
 
 CUBE_METHODS = ["S", "A", "SA", "ssvdag", "ssvdag-original"]
-REFERENCE_FILES = [("bunny", r) for r in (256, 512, 1024)] + [("dragon", r) for r in (256, 512, 1024, 2048)]
+SLOW = pytest.mark.slow  # heavy oracle cases: python -m pytest -m slow
+REFERENCE_FILES = [
+    pytest.param(scene, res, marks=SLOW) if res >= 1024 else (scene, res)
+    for scene, top in (("bunny", 1024), ("dragon", 2048))
+    for res in (256, 512, 1024, 2048)
+    if res <= top
+]
 
 
 @pytest.mark.parametrize("scene,res", REFERENCE_FILES)
@@ -27,8 +33,11 @@ def test_reference_counts(scene, res, reference):
     assert expected["ssvdag"] == expected["S"]  # the fixed SSVDAG is TSVDAG-S
 
 
-@pytest.mark.parametrize("name", sorted(MESH_FILES))
-@pytest.mark.parametrize("res", [256, 512])
+@pytest.mark.parametrize(
+    "name,res",
+    [("bunny", 128), ("tower", 128)]
+    + [pytest.param(name, res, marks=SLOW) for res in (256, 512) for name in sorted(MESH_FILES)],
+)
 def test_every_method_is_lossless_on_shared_meshes(name, res):
     v, f = shared_mesh(name)
     bricks = voxelize_mesh(v, f, res)

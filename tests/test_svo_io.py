@@ -7,7 +7,12 @@ from conftest import REFERENCE, need
 from tsvdag import Bricks, build_svdag, expand, read_svo, write_svo
 from tsvdag.stats import structure_stats
 
-REFERENCE_FILES = [("bunny", r) for r in (256, 512, 1024, 2048, 4096)] + [("dragon", r) for r in (256, 512, 1024, 2048)]
+REFERENCE_FILES = [
+    pytest.param(scene, res, marks=pytest.mark.slow) if res >= 2048 else (scene, res)
+    for scene, top in (("bunny", 4096), ("dragon", 2048))
+    for res in (256, 512, 1024, 2048, 4096)
+    if res <= top
+]
 
 
 def test_round_trip_keeps_node_order(tmp_path):

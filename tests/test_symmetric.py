@@ -27,7 +27,14 @@ def test_stabilizer_chain_gives_smallest_rank_in_coset(generators):
     assert np.array_equal(lehmer_rank(reps), brute)
 
 
-@pytest.mark.parametrize("scene,res", [("bunny", 256), ("dragon", 256), ("dragon", 1024)])
+@pytest.mark.parametrize(
+    "scene,res",
+    [
+        ("dragon", 256),
+        pytest.param("bunny", 256, marks=pytest.mark.slow),
+        pytest.param("dragon", 1024, marks=pytest.mark.slow),
+    ],
+)
 def test_all_permutations_reference_counts(scene, res, reference):
     dag = read_svo(need(REFERENCE / f"{scene}_{res}.svo"))
     built = build_dag(dag, "all")

@@ -61,6 +61,7 @@ def test_brute_force_agrees_on_which_pairs_match():
     assert len(set(parents.tolist())) < len(masks)  # the derived copies found their sources
 
 
+@pytest.mark.slow  # the exhaustive level-2 search over a real scene: about two minutes
 @pytest.mark.parametrize("scene,res", [("dragon", 256)])
 def test_level2_count_equals_reference(scene, res, reference):
     dag = read_svo(need(REFERENCE / f"{scene}_{res}.svo"))

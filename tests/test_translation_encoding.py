@@ -178,6 +178,7 @@ def check_round_trip(structure, bricks: Bricks, configs=CONFIGS, queries=CONFIGS
             assert not query(enc, empty, device).any(), config
 
 
+@pytest.mark.slow
 def test_round_trip_dragon_256():
     svdag, dag, fixed = built("dragon", 256, 4)
     bricks = expand(svdag)

@@ -17,16 +17,8 @@ def _symmetric_difference(a, b) -> int:
 
 @pytest.mark.parametrize(
     "scene,res",
-    [
-        ("bunny", 256),
-        ("bunny", 512),
-        ("bunny", 1024),
-        ("dragon", 256),
-        ("dragon", 512),
-        ("dragon", 1024),
-        ("bunny", 2048),
-        ("dragon", 2048),
-    ],
+    [("bunny", 256), ("bunny", 512), ("dragon", 256), ("dragon", 512)]
+    + [pytest.param(s, r, marks=pytest.mark.slow) for r in (1024, 2048) for s in ("bunny", "dragon")],
 )
 def test_matches_authors_voxelizer(scene, res):
     ref = expand(read_svo(need(REFERENCE / f"{scene}_{res}.svo")))
@@ -38,7 +30,9 @@ def test_matches_authors_voxelizer(scene, res):
 
 
 @pytest.mark.parametrize("name", sorted(MESH_FILES))
-@pytest.mark.parametrize("res", [64, 128, 256, 512, 1024])
+@pytest.mark.parametrize(
+    "res", [64, 128, 256, pytest.param(512, marks=pytest.mark.slow), pytest.param(1024, marks=pytest.mark.slow)]
+)
 def test_every_shared_mesh_is_lossless(name, res):
     v, f = shared_mesh(name)
     bricks = voxelize_mesh(v, f, res)

@@ -81,7 +81,7 @@ def test_cube_maps_agree_with_the_group_on_leaves():
         assert np.array_equal(map_coords(q + t, a, 8), map_coords(q, a, 8) + LINEAR[a] @ t)
 
 
-@pytest.mark.parametrize("r,seed", [(4, 0), (4, 1), (8, 2)])
+@pytest.mark.parametrize("r,seed", [(4, 0), (4, 1), pytest.param(8, 2, marks=pytest.mark.slow)])
 def test_fast_search_equals_brute_force(r, seed):
     """Which pairs match, and the chosen minimum, by direct comparison: every transform, every
     offset, every pair."""

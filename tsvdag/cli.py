@@ -1,22 +1,30 @@
-"""The ``tsvdag`` command line: build, voxelize, verify, demo.
+"""The ``tsvdag`` command line: build, voxelize, verify, encode, info, decode, query, demo,
+render (:mod:`tsvdag.cli_render`).
 
 Every command prints one ``error: ...`` line and exits with status 2 on bad input; ``verify``
-exits 1 when the decoded structure differs from the input voxels.
+exits 1 when the decoded structure differs from the input voxels, ``query --quiet`` when the
+voxel is empty. Long stages show a progress bar on stderr (a terminal only) unless ``--quiet``.
+Only ``query`` and ``render`` import JAX, after their input is checked; every command first
+points JAX at its persistent compilation cache (:mod:`tsvdag.compile_cache`) unless ``--no-cache``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from tsvdag import cli_render
+from tsvdag import cli_render, compile_cache
 from tsvdag.errors import TsvdagInputError
 from tsvdag.methods import METHODS
+
+ENCODINGS = ("base", "tables", "tables+huffman", "svdag32", "ssvdag")
+NO_CACHE_HELP = "do not use JAX's persistent compilation cache; it lives in $TSVDAG_CACHE_DIR or ~/.cache/tsvdag/jax"
 
 
 def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
@@ -47,7 +55,7 @@ def _add_input_args(p: argparse.ArgumentParser, method: bool = True) -> None:
         )
         p.add_argument("--group-generators", help='custom group by generators "G1;G2;...": cube ids 0..47 or p0,...,p7')
         p.add_argument("--group-elements", help='custom group by all its elements "E1;E2;..." (checked to be a group)')
-    p.add_argument("--quiet", action="store_true", help="no progress bars or tables")
+    p.add_argument("--quiet", action="store_true", help="no progress bars, tables or summary line")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -71,59 +79,90 @@ def _parser() -> argparse.ArgumentParser:
     e = sub.add_parser("encode", help="build a DAG and store it encoded in a .tsvdag file")
     _add_input_args(e)
     e.add_argument(
-        "--encoding", default="tables+huffman", choices=("base", "tables", "tables+huffman", "svdag32", "ssvdag")
+        "--encoding",
+        default="tables+huffman",
+        choices=ENCODINGS,
+        help="the paper's 16-bit encoding (base, tables, tables+huffman; default tables+huffman) or a baseline "
+        "(svdag32: Kämpe et al., --method svdag only; ssvdag: Villanueva et al., mirror-only methods)",
     )
     e.add_argument("--out", required=True, help="output FILE.tsvdag")
     e.add_argument("--stats", help="write statistics as JSON")
 
     i = sub.add_parser("info", help="header and per-level sizes of a .tsvdag file")
-    i.add_argument("file")
+    i.add_argument("file", help="input FILE.tsvdag")
     i.add_argument("--json", action="store_true", help="print JSON")
+    i.add_argument("--quiet", action="store_true", help="print nothing: only check that the file reads (exit 0)")
 
     x = sub.add_parser("decode", help="decode a .tsvdag file to voxel coordinates")
-    x.add_argument("file")
+    x.add_argument("file", help="input FILE.tsvdag")
     x.add_argument("--out", required=True, help="output FILE.npy, int32 (N, 3)")
+    x.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
 
     q = sub.add_parser("query", help="occupancy of one voxel, read straight from the encoded words")
-    q.add_argument("file")
+    q.add_argument("file", help="input FILE.tsvdag")
     for axis in "xyz":  # three positionals: argparse's help cannot print a tuple metavar for nargs=3
         q.add_argument(axis, type=int, help=f"voxel {axis} coordinate")
+    q.add_argument(
+        "--quiet", action="store_true", help="print nothing; exit 0 if the voxel is set, 1 if it is empty (as grep -q)"
+    )
 
     d = sub.add_parser("demo", help="build and verify the bundled default scene")
     d.add_argument("--scene", default=None, help="bundled scene name (default: gyroid)")
-    d.add_argument("--resolution", type=int, default=256)
+    d.add_argument("--resolution", type=int, default=256, help="grid resolution (default 256)")
     d.add_argument("--stats", help="write statistics as JSON")
-    d.add_argument("--quiet", action="store_true")
+    d.add_argument("--quiet", action="store_true", help="no progress bars or tables")
     cli_render.add_parser(sub)
+    for command in sub.choices.values():  # render's parser included (tsvdag/cli_render.py)
+        command.add_argument("--no-cache", action="store_true", help=NO_CACHE_HELP)
     return parser
 
 
-def _build(args, check: bool) -> tuple[dict, bool]:
-    from tsvdag.dag import build_svdag
-    from tsvdag.inputs import load_input
-    from tsvdag.methods import build_dag, decode, make_group
-    from tsvdag.stats import encoded_sizes, method_stats, peak_rss_mb, structure_stats
+def _custom_group(args):
+    """The group of ``--group-generators``/``--group-elements`` or ``--method group``, else None."""
+    from tsvdag.methods import make_group
 
     method = getattr(args, "method", "svdag")
     custom = getattr(args, "group_generators", None) or getattr(args, "group_elements", None)
     if custom and method not in ("svdag", "group"):
         raise TsvdagInputError(f"--group-* defines its own group: drop --method {method}")
-    group = make_group(args.group_generators, args.group_elements) if custom or method == "group" else None
-    loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
-    timings = dict(loaded.timings_s)
+    return make_group(args.group_generators, args.group_elements) if custom or method == "group" else None
+
+
+def _load_and_build(args, method: str, group, timings: dict):
+    """Load ``args.input``, build its SVDAG and the structure of ``method``; stage times go to
+    ``timings``. Returns (loaded input, SVDAG, structure); the structure is the SVDAG itself
+    for plain ``svdag``."""
+    from tsvdag.dag import build_svdag
+    from tsvdag.inputs import load_input
+    from tsvdag.methods import build_dag
+
+    progress = not args.quiet
+    loaded = load_input(args.input, args.resolution, args.voxelization, progress=progress)
+    timings.update(loaded.timings_s)
     t0 = time.perf_counter()
-    svdag = build_svdag(loaded.bricks)
+    svdag = build_svdag(loaded.bricks, progress)
     timings["svdag"] = time.perf_counter() - t0
-    structure = svdag
-    if method != "svdag" or group is not None:
-        t0 = time.perf_counter()
-        # The node order of an .svo file is kept: the original SSVDAG depends on it.
-        structure = build_dag(loaded.dag if loaded.dag is not None else svdag, method, group, args.translation_level)
-        timings["build"] = time.perf_counter() - t0
+    if method == "svdag" and group is None:
+        return loaded, svdag, svdag
+    t0 = time.perf_counter()
+    source = loaded.dag if loaded.dag is not None else svdag  # an .svo file keeps its node order
+    structure = build_dag(source, method, group, args.translation_level, progress)
+    timings["build"] = time.perf_counter() - t0
+    return loaded, svdag, structure
+
+
+def _build(args, check: bool) -> tuple[dict, bool]:
+    from tsvdag.methods import decode
+    from tsvdag.stats import encoded_sizes, method_stats, peak_rss_mb, structure_stats
+
+    method = getattr(args, "method", "svdag")
+    group = _custom_group(args)
+    timings: dict = {}
+    loaded, svdag, structure = _load_and_build(args, method, group, timings)
     stats = structure_stats(loaded.bricks, svdag, "group" if group is not None else method)
     stats.update(method_stats(structure))
     t0 = time.perf_counter()
-    stats["size_bytes"].update(encoded_sizes(structure))
+    stats["size_bytes"].update(encoded_sizes(structure, progress=not args.quiet))
     timings["encode"] = time.perf_counter() - t0
     stats["input"] = str(args.input)
     stats["input_kind"] = loaded.kind
@@ -167,43 +206,38 @@ def _voxelize(args) -> None:
     if out.suffix.lower() == ".npy":
         np.save(out, loaded.bricks.to_voxels())
     else:
-        write_svo(build_svdag(loaded.bricks), out)
+        write_svo(build_svdag(loaded.bricks, not args.quiet), out)
     if not args.quiet:
         print(f"{loaded.bricks.num_voxels:,} voxels -> {out}")
 
 
 def _encode(args) -> None:
-    from tsvdag.dag import build_svdag
     from tsvdag.decoding import decode_encoded
     from tsvdag.encoding import encode
     from tsvdag.fileformat import write_tsvdag
-    from tsvdag.inputs import load_input
-    from tsvdag.methods import build_dag, make_group
     from tsvdag.stats import encoded_sizes, peak_rss_mb, structure_stats
 
     if args.encoding == "svdag32" and args.method != "svdag":
         raise TsvdagInputError("--encoding svdag32 stores plain SVDAGs: use --method svdag")
-    custom = args.group_generators or args.group_elements
-    group = make_group(args.group_generators, args.group_elements) if custom or args.method == "group" else None
-    loaded = load_input(args.input, args.resolution, args.voxelization, progress=not args.quiet)
-    timings = dict(loaded.timings_s)
+    progress = not args.quiet
+    group = _custom_group(args)
+    timings: dict = {}
+    loaded, svdag, structure = _load_and_build(args, args.method, group, timings)
     t0 = time.perf_counter()
-    source = loaded.dag if loaded.dag is not None else loaded.bricks
-    structure = build_dag(source, args.method, group, args.translation_level)
-    timings["build"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    enc = encode(structure, args.encoding)
+    enc = encode(structure, args.encoding, progress)
     timings["encode"] = time.perf_counter() - t0
     order = getattr(getattr(structure, "group", None), "order", 1)
     write_tsvdag(args.out, enc, method="group" if group is not None else args.method, group_order=order)
     t0 = time.perf_counter()
-    ok = decode_encoded(enc).equals(loaded.bricks)
+    ok = decode_encoded(enc, progress).equals(loaded.bricks)
     timings["verify"] = time.perf_counter() - t0
     if not ok:
         raise RuntimeError("encoded structure does not decode to the input voxels")  # a bug, not bad input
-    sizes = structure_stats(loaded.bricks, build_svdag(loaded.bricks))["size_bytes"]
-    sizes.update(encoded_sizes(structure))
+    t0 = time.perf_counter()
+    sizes = structure_stats(loaded.bricks, svdag)["size_bytes"]
+    sizes.update(encoded_sizes(structure, progress, known={args.encoding: enc.size_bytes}))
     sizes["encoded"] = enc.size_bytes
+    timings["sizes"] = time.perf_counter() - t0
     stats = {
         "input": str(args.input),
         "resolution": enc.resolution,
@@ -221,13 +255,24 @@ def _encode(args) -> None:
     if args.stats:
         Path(args.stats).write_text(json.dumps(stats, indent=2) + "\n")
     if not args.quiet:
-        print(f"{args.method} / {args.encoding}: {enc.size_bytes:,} bytes -> {args.out} (verified)")
+        print(_encode_line(args, stats))
+
+
+def _encode_line(args, stats: dict) -> str:
+    """The summary of ``tsvdag encode``: the payload (the paper's size: words, leaves and
+    tables) and the file on disk, which adds the header and the per-level node offsets."""
+    return (
+        f"{args.method} / {args.encoding}: encoded {stats['size_bytes']['encoded']:,} bytes (payload, the paper's "
+        f"measure), file {stats['file_bytes']:,} bytes (with header and node index) -> {args.out} (verified)"
+    )
 
 
 def _info(args) -> None:
     from tsvdag.fileformat import read_tsvdag
 
     enc, meta = read_tsvdag(args.file)
+    if args.quiet:  # the file read and checked: that is the answer
+        return
     levels = [
         {
             "level": 3 + i,
@@ -262,57 +307,78 @@ def _info(args) -> None:
         )
 
 
+def _decode(args) -> None:
+    from tsvdag.decoding import decode_encoded
+    from tsvdag.fileformat import read_tsvdag
+
+    if not str(args.out).endswith(".npy"):
+        raise TsvdagInputError(f"{args.out}: output must end in .npy")
+    voxels = decode_encoded(read_tsvdag(args.file)[0], progress=not args.quiet).to_voxels()
+    np.save(args.out, voxels)
+    if not args.quiet:
+        print(f"{voxels.shape[0]:,} voxels -> {args.out}")
+
+
+def _query(args) -> int:
+    """``tsvdag query``: 1 or 0. The file and the coordinates are checked before JAX is
+    imported (seconds), so bad input fails at once."""
+    from tsvdag.fileformat import read_tsvdag
+
+    enc, _ = read_tsvdag(args.file)
+    xyz = (args.x, args.y, args.z)
+    if min(xyz) < 0 or max(xyz) >= enc.resolution:
+        raise TsvdagInputError(f"voxel {xyz} lies outside the grid [0, {enc.resolution})³")
+    from tsvdag.query import query
+
+    occupied = bool(query(enc, np.array([xyz]), batch=64)[0])
+    if args.quiet:
+        return 0 if occupied else 1
+    print(int(occupied))
+    return 0
+
+
+def _run(args) -> int:
+    """Dispatch a parsed command line; bad input raises TsvdagInputError."""
+    if args.command == "render":
+        return cli_render.run(args)
+    if args.command == "query":
+        return _query(args)
+    commands = {"voxelize": _voxelize, "encode": _encode, "info": _info, "decode": _decode}
+    if args.command in commands:
+        commands[args.command](args)
+        return 0
+    if args.command == "demo":
+        from tsvdag.scenes import DEFAULT_SCENE
+
+        args.input = "scene:" + (args.scene or DEFAULT_SCENE)
+        args.voxelization, args.method, args.out = 6, "svdag", None
+        args.group_generators = args.group_elements = None
+    stats, ok = _build(args, check=args.command in ("verify", "demo") or getattr(args, "verify", False))
+    _emit(stats, args)
+    if not ok:
+        print("error: decoded structure differs from the input voxels", file=sys.stderr)
+        return 1
+    if args.command in ("verify", "demo") and not args.quiet:
+        print("verify: exact")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    # before any command imports JAX: environment variables, or jax.config where JAX is loaded
+    # already (render's console(), a notebook); it never imports JAX itself
+    compile_cache.configure(enabled=not args.no_cache)
     try:
-        if args.command == "render":
-            return cli_render.run(args)
-        if args.command == "voxelize":
-            _voxelize(args)
-            return 0
-        if args.command == "encode":
-            _encode(args)
-            return 0
-        if args.command == "info":
-            _info(args)
-            return 0
-        if args.command == "decode":
-            from tsvdag.decoding import decode_encoded
-            from tsvdag.fileformat import read_tsvdag
-
-            if not str(args.out).endswith(".npy"):
-                raise TsvdagInputError(f"{args.out}: output must end in .npy")
-            np.save(args.out, decode_encoded(read_tsvdag(args.file)[0]).to_voxels())
-            return 0
-        if args.command == "query":
-            from tsvdag.fileformat import read_tsvdag
-            from tsvdag.query import query
-
-            enc, _ = read_tsvdag(args.file)
-            xyz = (args.x, args.y, args.z)
-            if min(xyz) < 0 or max(xyz) >= enc.resolution:
-                raise TsvdagInputError(f"voxel {xyz} lies outside the grid [0, {enc.resolution})³")
-            print(int(query(enc, np.array([xyz]), batch=64)[0]))
-            return 0
-        if args.command == "demo":
-            from tsvdag.scenes import DEFAULT_SCENE
-
-            args.input = "scene:" + (args.scene or DEFAULT_SCENE)
-            args.voxelization, args.method, args.out = 6, "svdag", None
-            args.group_generators = args.group_elements = None
-        stats, ok = _build(args, check=args.command in ("verify", "demo") or getattr(args, "verify", False))
-        _emit(stats, args)
-        if not ok:
-            print("error: decoded structure differs from the input voxels", file=sys.stderr)
-            return 1
-        if args.command in ("verify", "demo") and not args.quiet:
-            print("verify: exact")
-        return 0
+        return _run(args)
     except TsvdagInputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`tsvdag build ... | head`): nothing left to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's documented idiom
+        return 0
     except OSError as e:
-        print(f"error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
+        where = f"{e.filename}: " if e.filename else ""  # a closed pipe names no file
+        print(f"error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

@@ -55,15 +55,15 @@ def configure(enabled: bool = True, path: str | Path | None = None) -> Path | No
     if "jax" in sys.modules:
         import jax
 
+        jax.config.update("jax_enable_compilation_cache", enabled)
         if enabled:
             for key, value in _settings(target).items():
                 jax.config.update(key, value)
-        else:
-            jax.config.update("jax_enable_compilation_cache", False)
         return target if enabled else None
     if enabled:
         for key, value in _settings(target).items():
             os.environ[key.upper()] = str(value)
+        os.environ["JAX_ENABLE_COMPILATION_CACHE"] = "true"  # undo an earlier configure(False)
     else:
         os.environ["JAX_ENABLE_COMPILATION_CACHE"] = "false"
     return target if enabled else None

@@ -77,12 +77,22 @@ def group_children(keys: np.ndarray, ids: np.ndarray) -> tuple[np.ndarray, np.nd
     return parent[starts], rows
 
 
-def build_svdag(bricks: Bricks) -> SVDAG:
+def level_bar(enabled: bool, total: int, desc: str, unit: str = "level"):
+    """A tqdm bar on stderr for a stage that runs level by level (build, encode, decode): one
+    update per level, so its cost is nothing beside the level's work. Hidden unless
+    ``enabled`` and stderr is a terminal; it clears itself when the stage ends (as the
+    voxelizer's bar, :mod:`tsvdag.voxelize`). Use it as a context manager."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=None if enabled else True, desc=desc, unit=unit, leave=False)
+
+
+def build_svdag(bricks: Bricks, progress: bool = False) -> SVDAG:
     """SVDAG of a voxel set by bottom-up merging of identical subtrees.
 
     Cost: one sort per level over the SVO items of that level (n log n), memory O(bricks).
     An empty grid gives an empty root (a zero leaf at resolution 4, a node of EMPTY children
-    above) so that every DAG has a root.
+    above) so that every DAG has a root. ``progress``: a bar over the levels on stderr.
     """
     resolution = check_resolution(bricks.resolution)
     top = root_level(resolution)
@@ -91,14 +101,17 @@ def build_svdag(bricks: Bricks) -> SVDAG:
         if top == 2:
             return SVDAG(resolution, np.zeros(1, np.uint64), ())
         return SVDAG(resolution, np.zeros(0, np.uint64), nodes + (np.full((1, 8), EMPTY, np.int32),))
-    leaves, ids = np.unique(bricks.masks, return_inverse=True)
-    ids = ids.astype(np.int32).ravel()
-    keys = bricks.keys
-    levels = []
-    for _ in range(3, top + 1):
-        keys, rows = group_children(keys, ids)
-        uniq, ids = _unique_rows(rows)
-        levels.append(uniq)
+    with level_bar(progress, top - 1, "build svdag") as bar:
+        leaves, ids = np.unique(bricks.masks, return_inverse=True)
+        ids = ids.astype(np.int32).ravel()
+        keys = bricks.keys
+        levels = []
+        bar.update()
+        for _ in range(3, top + 1):
+            keys, rows = group_children(keys, ids)
+            uniq, ids = _unique_rows(rows)
+            levels.append(uniq)
+            bar.update()
     return SVDAG(resolution, leaves, tuple(levels))
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tsvdag.bricks import Bricks
+from tsvdag.dag import level_bar
 from tsvdag.encoding import Encoded, EncodedLevel
 
 # Vector part of each cube transform id (sym | perm<<3, DESIGN §2): out[i] = sign[i]·in[axes[i]].
@@ -115,7 +116,7 @@ def _linear(cube, tid: np.ndarray, off: np.ndarray) -> np.ndarray:
     return CUBE_SIGNS[tid] * np.take_along_axis(off, CUBE_AXES[tid], axis=1)
 
 
-def _decode_translated(enc: Encoded) -> Bricks:
+def _decode_translated(enc: Encoded, bar) -> Bricks:
     """Voxel set of a structure whose pointers carry offsets.
 
     Each instance of a node carries its accumulated transform, the world position of its
@@ -145,6 +146,7 @@ def _decode_translated(enc: Encoded) -> Bricks:
         origin = (corner + _linear(cube, a, off))[keep]
         acc = cube.compose(a, tid).astype(np.int64)[keep]
         lo, hi, offsets = lo_c[keep], hi_c[keep], index[keep]
+        bar.update()
     masks = transform_leaves(cube, enc.leaves[offsets], acc)
     bits = np.unpackbits(masks.astype("<u8").view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
     inst, bit = np.nonzero(bits)
@@ -159,13 +161,20 @@ def _decode_translated(enc: Encoded) -> Bricks:
     return Bricks(enc.resolution, uniq.astype(np.uint64), out)
 
 
-def decode_encoded(enc: Encoded) -> Bricks:
-    """Voxel set of an encoded structure."""
+def decode_encoded(enc: Encoded, progress: bool = False) -> Bricks:
+    """Voxel set of an encoded structure; ``progress``: a bar over the levels on stderr."""
+    # one tick per node level and one for the leaves (expanding them is the widest step)
+    with level_bar(progress, len(enc.levels) + 1, "decode") as bar:
+        bricks = _decode_translated(enc, bar) if enc.translation_level else _decode(enc, bar)
+        bar.update()
+    return bricks
+
+
+def _decode(enc: Encoded, bar) -> Bricks:
+    """:func:`decode_encoded` without offsets: top-down over the levels, ``bar`` ticking per level."""
     from groups import named_group
     from search.transform_ops import transform_leaves
 
-    if enc.translation_level:
-        return _decode_translated(enc)
     cube = named_group("all" if enc.perm8 else "SA")  # element index == transform id (cube id / rank)
     keys = np.zeros(1, np.uint64)
     offsets = np.zeros(1, np.int64)
@@ -179,6 +188,7 @@ def decode_encoded(enc: Encoded) -> Bricks:
         keys = (keys[inst] << np.uint64(3)) | cube.perms[a, slot].astype(np.uint64)
         acc = cube.compose(a, tid).astype(np.int64)
         offsets = index
+        bar.update()
     if not enc.levels:
         masks = transform_leaves(cube, enc.leaves[:1], acc)
     else:

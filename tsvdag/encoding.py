@@ -53,7 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsvdag.dag import EMPTY, SVDAG
+from tsvdag.dag import EMPTY, SVDAG, level_bar
 from tsvdag.errors import TsvdagInputError
 
 CONFIGS = ("base", "tables", "tables+huffman", "ssvdag", "svdag32")
@@ -398,8 +398,9 @@ def _table_choice(refs: np.ndarray, inline_words: np.ndarray) -> np.ndarray:
     return np.where(in_first, one_word, two_word)
 
 
-def encode(structure, config: str = "base") -> Encoded:
-    """Encode an SVDAG or cube-group TransformDAG in the paper's 16-bit format."""
+def encode(structure, config: str = "base", progress: bool = False) -> Encoded:
+    """Encode an SVDAG or cube-group TransformDAG in the paper's 16-bit format; ``progress``:
+    a bar over the levels on stderr."""
     if config not in CONFIGS:
         raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
     p = pointers_of(structure)
@@ -409,68 +410,19 @@ def encode(structure, config: str = "base") -> Encoded:
         )
     if config == "ssvdag" and p.axis:
         raise TsvdagInputError("the SSVDAG encoding stores mirrors only: use a mirror-only method (S, ssvdag)")
-    leaf_order, orders = reference_order(p)
-    child_index = np.full(p.leaves.shape[0], -1, np.int64)
-    child_index[leaf_order] = np.arange(leaf_order.shape[0])
-    levels = []
-    for li, order in enumerate(orders):
-        rows = p.child_item[li][order]
-        tids = p.child_tid[li][order]
-        slot_node, slot = np.nonzero(rows != EMPTY)
-        index = child_index[rows[slot_node, slot]]
-        tid = tids[slot_node, slot]
-        off = p.translation[li][order][slot_node, slot] if p.translation is not None else None
-        lt = p.child_translation_level(li)
-        lengths = np.zeros(0, np.int64)
-        if config == "svdag32":  # Kämpe et al.: uint32 child mask, then uint32 offsets (in uint32s)
-            if p.symmetry or p.axis:
-                raise TsvdagInputError("the SVDAG32 encoding has no transforms: use --method svdag")
-            value = index if li == 0 else index // 2
-            nwords = np.full(index.shape, 2, np.int64)
-            table = np.zeros(0, np.uint64)
-        elif config == "ssvdag":  # Villanueva et al.: index<<3 | mirror in 16 or 32 bits
-            value = (index << 3) | (tid & 7)
-            nwords = np.where(value <= 0xFFFF, 1, 2)
-            table = np.zeros(0, np.uint64)
-        elif config == "base":
-            value = _values(index, tid, p, config, off=off, lt=lt)
-            nwords = words_of(value)
-            table = np.zeros(0, np.uint64)
-        else:
-            # distinct pointers of the level by (index, transform, offset), counted over slots
-            key = (index << _KEY_BITS) | _transform_key(tid, off)
-            uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
-            u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
-            if off is not None:
-                u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
-            lc = None
-            if config == "tables+huffman":
-                from tsvdag.huffman import canonical_codes, code_lengths
-
-                sym, k = _type_symbols(u_tid, p.symmetry, p.axis, p.perm8, u_off, lt)
-                lengths = code_lengths(np.bincount(sym, minlength=k), HUFFMAN_LIMIT).astype(np.int64)
-                lc = (sym, (lengths, canonical_codes(lengths)))
-            e = _values(u_index, u_tid, p, config, lc, u_off, lt)
-            inline = e << 1
-            inline_words = words_of(inline, minimum=2)
-            visit = np.lexsort((_tie_break(uniq.shape[0]), -refs))
-            chosen_sorted = _table_choice(refs[visit], inline_words[visit])
-            chosen = np.zeros(uniq.shape[0], bool)
-            chosen[visit] = chosen_sorted
-            t_pos = np.full(uniq.shape[0], -1, np.int64)
-            t_pos[visit[chosen_sorted]] = np.arange(int(chosen_sorted.sum()))
-            t_val = np.where(t_pos <= MAX_ONE_WORD_TABLE, t_pos, (t_pos << 1) | 1)
-            t_words = np.where(t_pos <= MAX_ONE_WORD_TABLE, 1, words_of(t_val))
-            u_value = np.where(chosen, t_val, inline)
-            u_words = np.where(chosen, t_words, inline_words)
-            value, nwords = u_value[inverse], u_words[inverse]
-            table = e[visit[chosen_sorted]].astype(np.uint64)
-        if nwords.size and nwords.max() > 3:
-            raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
-        words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
-        levels.append(EncodedLevel(words, offsets, table, lengths))
-        child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
-        child_index[order] = offsets
+    if config == "svdag32" and (p.symmetry or p.axis):
+        raise TsvdagInputError("the SVDAG32 encoding has no transforms: use --method svdag")
+    with level_bar(progress, len(p.child_item) + 1, f"encode {config}") as bar:
+        leaf_order, orders = reference_order(p)
+        bar.update()  # the reference-count order costs about one level
+        child_index = np.full(p.leaves.shape[0], -1, np.int64)
+        child_index[leaf_order] = np.arange(leaf_order.shape[0])
+        levels = []
+        for li, order in enumerate(orders):
+            levels.append(_encode_level(p, li, order, child_index, config))
+            child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
+            child_index[order] = levels[-1].node_offsets
+            bar.update()
     return Encoded(
         p.resolution,
         config,
@@ -482,6 +434,72 @@ def encode(structure, config: str = "base") -> Encoded:
         p.perm8,
         p.translation_level,
     )
+
+
+def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarray, config: str) -> EncodedLevel:
+    """Node level ``li + 3`` in its stored order ``order`` (int64 (n,) input items), its
+    children numbered by ``child_index`` (int64 (n_child,): word offset or leaf index, -1 if
+    dropped)."""
+    rows = p.child_item[li][order]
+    tids = p.child_tid[li][order]
+    slot_node, slot = np.nonzero(rows != EMPTY)
+    index = child_index[rows[slot_node, slot]]
+    tid = tids[slot_node, slot]
+    off = p.translation[li][order][slot_node, slot] if p.translation is not None else None
+    lt = p.child_translation_level(li)
+    lengths = np.zeros(0, np.int64)
+    table = np.zeros(0, np.uint64)
+    if config == "svdag32":  # Kämpe et al.: uint32 child mask, then uint32 offsets (in uint32s)
+        value = index if li == 0 else index // 2
+        nwords = np.full(index.shape, 2, np.int64)
+    elif config == "ssvdag":  # Villanueva et al.: index<<3 | mirror in 16 or 32 bits
+        value = (index << 3) | (tid & 7)
+        nwords = np.where(value <= 0xFFFF, 1, 2)
+    elif config == "base":
+        value = _values(index, tid, p, config, off=off, lt=lt)
+        nwords = words_of(value)
+    else:
+        value, nwords, table, lengths = _tabled(index, tid, off, p, config, lt)
+    if nwords.size and nwords.max() > 3:
+        raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
+    words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
+    return EncodedLevel(words, offsets, table, lengths)
+
+
+def _tabled(index, tid, off, p: Pointers, config: str, lt: int):
+    """Pointer values of one level in ``tables`` or ``tables+huffman`` (§5.1, §5.2).
+
+    index, tid: int64 (k,) child index and cube id per pointer; off: int64 (k, 3) or None.
+    Returns value, nwords int64 (k,), the table uint64 (E,), Huffman code lengths int64 (K,)."""
+    # distinct pointers of the level by (index, transform, offset), counted over slots
+    key = (index << _KEY_BITS) | _transform_key(tid, off)
+    uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
+    u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
+    if off is not None:
+        u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
+    lc = None
+    lengths = np.zeros(0, np.int64)
+    if config == "tables+huffman":
+        from tsvdag.huffman import canonical_codes, code_lengths
+
+        sym, k = _type_symbols(u_tid, p.symmetry, p.axis, p.perm8, u_off, lt)
+        lengths = code_lengths(np.bincount(sym, minlength=k), HUFFMAN_LIMIT).astype(np.int64)
+        lc = (sym, (lengths, canonical_codes(lengths)))
+    e = _values(u_index, u_tid, p, config, lc, u_off, lt)
+    inline = e << 1
+    inline_words = words_of(inline, minimum=2)
+    visit = np.lexsort((_tie_break(uniq.shape[0]), -refs))
+    chosen_sorted = _table_choice(refs[visit], inline_words[visit])
+    chosen = np.zeros(uniq.shape[0], bool)
+    chosen[visit] = chosen_sorted
+    t_pos = np.full(uniq.shape[0], -1, np.int64)
+    t_pos[visit[chosen_sorted]] = np.arange(int(chosen_sorted.sum()))
+    t_val = np.where(t_pos <= MAX_ONE_WORD_TABLE, t_pos, (t_pos << 1) | 1)
+    t_words = np.where(t_pos <= MAX_ONE_WORD_TABLE, 1, words_of(t_val))
+    u_value = np.where(chosen, t_val, inline)
+    u_words = np.where(chosen, t_words, inline_words)
+    table = e[visit[chosen_sorted]].astype(np.uint64)
+    return u_value[inverse], u_words[inverse], table, lengths
 
 
 def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:

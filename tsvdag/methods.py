@@ -30,10 +30,13 @@ def make_group(generators: str | None = None, elements: str | None = None):
     raise TsvdagInputError("method 'group' needs --group-generators or --group-elements")
 
 
-def build_dag(source: Bricks | SVDAG, method: str = "svdag", group=None, translation_level: int = 4):
+def build_dag(
+    source: Bricks | SVDAG, method: str = "svdag", group=None, translation_level: int = 4, progress: bool = False
+):
     """Build the structure of ``method`` for a voxel set or an SVDAG (whose node order is kept:
     the original SSVDAG and the translations depend on it). ``translation_level`` (2, 3 or 4)
-    is the highest level searched for translations by ``SA+T``.
+    is the highest level searched for translations by ``SA+T``; ``progress`` shows one bar per
+    stage on stderr.
 
     Returns an :class:`SVDAG` for ``svdag``, else a :class:`TransformDAG`. ``group`` (a
     :class:`groups.PermutationGroup`) overrides ``method`` with the transform-aware DAG over it.
@@ -41,23 +44,23 @@ def build_dag(source: Bricks | SVDAG, method: str = "svdag", group=None, transla
     from tsvdag.transform_dag import build_transform_dag
 
     if group is not None:
-        return build_transform_dag(source, group)
+        return build_transform_dag(source, group, progress)
     if method not in METHODS or method == "group":
         raise TsvdagInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS[:-1])}")
-    svdag = build_svdag(source) if isinstance(source, Bricks) else source
+    svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
     if method == "svdag":
-        return svdag if isinstance(source, Bricks) else build_svdag(expand(source))
+        return svdag if isinstance(source, Bricks) else build_svdag(expand(source), progress)
     if method.startswith("ssvdag"):
         from search.ssvdag import build_ssvdag
 
-        return build_ssvdag(svdag, extended=method == "ssvdag")
+        return build_ssvdag(svdag, extended=method == "ssvdag", progress=progress)
     if method == "SA+T":
         from tsvdag.translation_dag import build_translation_dag
 
-        return build_translation_dag(svdag, translation_level)
+        return build_translation_dag(svdag, translation_level, progress=progress)
     from groups import named_group
 
-    return build_transform_dag(svdag, named_group(GROUP_METHODS[method]))
+    return build_transform_dag(svdag, named_group(GROUP_METHODS[method]), progress)
 
 
 def decode(structure) -> Bricks:

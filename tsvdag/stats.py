@@ -59,21 +59,40 @@ def structure_stats(bricks: Bricks, dag: SVDAG, method: str = "svdag") -> dict:
     }
 
 
-def encoded_sizes(structure) -> dict:
+def encoded_sizes(structure, progress: bool = False, known: dict[str, int] | None = None) -> dict:
     """Bytes of ``structure`` under every encoding that can hold it (DESIGN §5): the paper's
     16-bit encoding in its three configurations (cube transforms, with or without translations, or
-    octant permutations), and Villanueva's SSVDAG encoding for mirror-only structures."""
-    from tsvdag.encoding import encode, pointers_of
+    octant permutations), and Villanueva's SSVDAG encoding for mirror-only structures.
+
+    ``known``: sizes already computed, by encoding name (``{"tables+huffman": 279390}``), reused
+    instead of encoding again; ``progress``: a bar over the encodings on stderr."""
+    from tsvdag.encoding import pointers_of
 
     group = getattr(structure, "group", None)
     if group is not None and group.id_kind != "cube" and not (group.id_kind == "lehmer" and group.n == 8):
         return {}
-    out = {
-        f"tdag16_{c.replace('+', '_')}": encode(structure, c).size_bytes for c in ("base", "tables", "tables+huffman")
-    }
+    configs = ["base", "tables", "tables+huffman"]
     p = pointers_of(structure) if group is not None else None
     if p is not None and not p.axis and not p.perm8:  # mirrors only
-        out["ssvdag"] = encode(structure, "ssvdag").size_bytes
+        configs.append("ssvdag")
+    return {_size_key(c): size for c, size in _sizes(structure, configs, progress, known or {}).items()}
+
+
+def _size_key(config: str) -> str:
+    """The ``size_bytes`` key of an encoding: ``tdag16_tables_huffman`` for ``tables+huffman``."""
+    return config if config == "ssvdag" else f"tdag16_{config.replace('+', '_')}"
+
+
+def _sizes(structure, configs: list[str], progress: bool, known: dict[str, int]) -> dict[str, int]:
+    """Encoded bytes of ``structure`` per encoding in ``configs``, ``known`` ones reused."""
+    from tsvdag.dag import level_bar
+    from tsvdag.encoding import encode
+
+    out = {}
+    with level_bar(progress, len(configs), "sizes", unit="encoding") as bar:
+        for c in configs:
+            out[c] = known[c] if c in known else encode(structure, c).size_bytes
+            bar.update()
     return out
 
 
@@ -99,24 +118,44 @@ def method_stats(structure) -> dict:
     return out
 
 
+def describe_method(stats: dict) -> str:
+    """``SA (group SA, order 48)``: the method, its group and order, and for S+A+T the
+    translation levels; just the name for methods without a group (svdag)."""
+    method = stats["method"]
+    if "group_name" not in stats:
+        return method
+    extra = f", translations at levels 2..{stats['translation_level']}" if stats.get("translation_level") else ""
+    return f"{method} (group {stats['group_name']}, order {stats['group_order']:,}{extra})"
+
+
 def format_table(stats: dict) -> str:
-    """Human-readable per-level table of SVO vs. method item counts."""
+    """Human-readable per-level table of SVO vs. method item counts, then the sizes, timings
+    and memory. The method's column is left out for ``svdag``, where it would repeat the
+    SVDAG column; each column is as wide as its header, sizes are right-aligned in one column."""
     top = root_level(stats["resolution"])
+    columns = [("SVO items", stats["svo_levels"]), ("SVDAG items", stats["svdag_levels"])]
+    if stats["method"] != "svdag":
+        columns.append((f"{stats['method']} items", stats["levels"]))
+    widths = [max(14, len(name)) for name, _ in columns]
     lines = [
-        f"resolution {stats['resolution']}³   voxels {stats['num_voxels']:,}   method {stats['method']}",
-        f"{'level':>5} {'SVO items':>14} {'SVDAG items':>14} {stats['method'] + ' items':>16}",
+        f"resolution {stats['resolution']}³   voxels {stats['num_voxels']:,}   method {describe_method(stats)}",
+        f"{'level':>5} " + " ".join(f"{name:>{w}}" for (name, _), w in zip(columns, widths, strict=True)),
     ]
     for i, level in enumerate(range(2, top + 1)):
-        lines.append(
-            f"{level:>5} {stats['svo_levels'][i]:>14,} {stats['svdag_levels'][i]:>14,} {stats['levels'][i]:>16,}"
-        )
-    lines.append(
-        f"{'total':>5} {stats['svo_total_items']:>14,} {sum(stats['svdag_levels']):>14,} {stats['total_items']:>16,}"
-    )
-    for name, size in stats["size_bytes"].items():
-        lines.append(f"size {name:<10} {size:>14,} bytes")
+        lines.append(f"{level:>5} " + " ".join(f"{c[i]:>{w},}" for (_, c), w in zip(columns, widths, strict=True)))
+    lines.append(f"{'total':>5} " + " ".join(f"{sum(c):>{w},}" for (_, c), w in zip(columns, widths, strict=True)))
+    lines += _size_lines(stats["size_bytes"])
     if "timings_s" in stats:
         lines.append("time  " + "  ".join(f"{k} {v:.2f}s" for k, v in stats["timings_s"].items()))
     if "peak_rss_mb" in stats:
         lines.append(f"peak memory {stats['peak_rss_mb']:.0f} MiB")
     return "\n".join(lines)
+
+
+def _size_lines(sizes: dict[str, int]) -> list[str]:
+    """``size NAME  BYTES bytes`` per encoding, names padded to the longest, bytes right-aligned."""
+    if not sizes:
+        return []
+    name_w = max(len(name) for name in sizes)
+    size_w = max(len(f"{size:,}") for size in sizes.values())
+    return [f"size {name:<{name_w}}  {size:>{size_w},} bytes" for name, size in sizes.items()]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tsvdag.bricks import Bricks
-from tsvdag.dag import EMPTY, SVDAG, build_svdag
+from tsvdag.dag import EMPTY, SVDAG, build_svdag, level_bar
 from tsvdag.errors import TsvdagInputError
 
 
@@ -97,8 +97,9 @@ class TransformDAG:
         return [s.per_element(self.group.order) for s in self.stabilizers]
 
 
-def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
-    """Transform-aware DAG of a voxel set (or of an SVDAG) under ``group``."""
+def build_transform_dag(source: Bricks | SVDAG, group, progress: bool = False) -> TransformDAG:
+    """Transform-aware DAG of a voxel set (or of an SVDAG) under ``group``; ``progress``: a bar
+    over the levels on stderr."""
     from search import canonical, symmetric
 
     if group.table is not None:
@@ -115,13 +116,23 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
     # Groups with tables keep the first member of each class as it is (the authors' choice);
     # for all 8! the stored item is the canonical image (conjugating 8! stabilizers is costly).
     keep_first = group.table is not None
-    svdag = build_svdag(source) if isinstance(source, Bricks) else source
+    svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
+    with level_bar(progress, len(svdag.nodes) + 1, f"build {group.name}") as bar:
+        return _canonical_levels(svdag, group, leaves_fn, nodes_fn, cosets, keep_first, bar)
+
+
+def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_first: bool, bar) -> TransformDAG:
+    """The level loop of :func:`build_transform_dag`, bottom-up: canonicalise the leaves, then
+    each node level over the canonical pointers to the level below; ``bar`` ticks per level."""
+    from search import canonical
+
     canon = leaves_fn(group, svdag.leaves)
     if keep_first:
         canon = canonical.rebase_to_first(group, canon)
         leaves = svdag.leaves[canon.first]
     else:
         leaves = canon.canon[:, 0]
+    bar.update()
     stabilizers = [canon.stabilizers()]
     sources = [canon.first]
     classes = [canon.item]
@@ -144,6 +155,7 @@ def build_transform_dag(source: Bricks | SVDAG, group) -> TransformDAG:
         stabilizers.append(canon.stabilizers())
         sources.append(canon.first)
         classes.append(canon.item)
+        bar.update()
     root_transform = int(canon.transform[0])
     return TransformDAG(
         svdag.resolution,

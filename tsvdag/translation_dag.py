@@ -21,7 +21,7 @@ import numpy as np
 
 from tsvdag import morton
 from tsvdag.bricks import Bricks
-from tsvdag.dag import EMPTY, SVDAG, build_svdag
+from tsvdag.dag import EMPTY, SVDAG, build_svdag, level_bar
 from tsvdag.errors import TsvdagInputError
 from tsvdag.transform_dag import Stabilizers, TransformDAG, build_transform_dag
 
@@ -71,9 +71,12 @@ def _grids_of_blocks(masks: np.ndarray, level: int) -> np.ndarray:
     return out.reshape(-1, r, r, r)
 
 
-def build_translation_dag(source: Bricks | SVDAG, translation_level: int = MAX_TRANSLATION_LEVEL, group=None):
+def build_translation_dag(
+    source: Bricks | SVDAG, translation_level: int = MAX_TRANSLATION_LEVEL, group=None, progress: bool = False
+):
     """S+A+T DAG (module docstring). ``group`` defaults to S+A; it must be a group of cube
-    transforms (the search covers all 48; a smaller group restricts the candidates)."""
+    transforms (the search covers all 48; a smaller group restricts the candidates).
+    ``progress``: bars on stderr, over the S+A levels, then over the translation levels N..2."""
     from groups import named_group
     from search.window_hash import find_parents
 
@@ -82,8 +85,8 @@ def build_translation_dag(source: Bricks | SVDAG, translation_level: int = MAX_T
     group = named_group("SA") if group is None else group
     if group.id_kind != "cube" or group.order != 48:
         raise TsvdagInputError("translations are searched together with all 48 cube transforms (S+A)")
-    svdag = build_svdag(source) if isinstance(source, Bricks) else source
-    sa = build_transform_dag(svdag, group)
+    svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
+    sa = build_transform_dag(svdag, group, progress)
     top = svdag.root_level
     n_t = min(translation_level, top - 1)
     if n_t < 2:  # a 4³ grid: nothing above the leaves to point with a translation
@@ -97,33 +100,36 @@ def build_translation_dag(source: Bricks | SVDAG, translation_level: int = MAX_T
     sources = list(sa.source_index)
     kept = sa.source_index[n_t + 1 - 2]  # original level-(N+1) nodes kept by S+A
     leaves = sa.leaves
-    for level in range(n_t, 1, -1):
-        rows = svdag.nodes[level + 1 - 3][kept]
-        items = np.unique(rows[rows != EMPTY])
-        grids = item_grids(svdag, level, items)
-        parents = find_parents(grids)
-        kept_local = np.unique(parents.index)  # U, ascending original index
-        # a kept item is its own pointer (identity, no offset), as in the authors' tools
-        own = np.zeros(items.size, bool)
-        own[kept_local] = True
-        p_index = np.where(own, np.arange(items.size), parents.index)
-        p_tid = np.where(own, 0, parents.tid)
-        p_t = np.where(own[:, None], 0, parents.translation)
-        empty = rows == EMPTY
-        child_pos = np.searchsorted(items, np.where(empty, items[0] if items.size else 0, rows))
-        # one padding entry: an empty grid has no items, and empty slots read it
-        u_of = np.append(np.searchsorted(kept_local, p_index), 0)
-        p_tid, p_t = np.append(p_tid, 0), np.concatenate([p_t, np.zeros((1, 3), np.int64)])
-        li = level + 1 - 3
-        items_up[li] = np.where(empty, EMPTY, u_of[child_pos]).astype(np.int32)
-        trans_up[li] = np.where(empty, 0, index_of[p_tid[child_pos]]).astype(np.int32)
-        offsets[li] = np.where(empty[..., None], 0, p_t[child_pos]).astype(np.int8)
-        kept = items[kept_local]
-        cls = sa.class_of[level - 2][kept]
-        stabs[level - 2] = Stabilizers(sa.stabilizers[level - 2].ids[cls], sa.stabilizers[level - 2].sets)
-        sources[level - 2] = kept
-        if level == 2:
-            leaves = svdag.leaves[kept]
+    with level_bar(progress, n_t - 1, "translate") as bar:
+        for level in range(n_t, 1, -1):
+            rows = svdag.nodes[level + 1 - 3][kept]
+            items = np.unique(rows[rows != EMPTY])
+            grids = item_grids(svdag, level, items)
+            bar.set_postfix_str(f"level {level}")  # the search dominates: show which level runs
+            parents = find_parents(grids)
+            kept_local = np.unique(parents.index)  # U, ascending original index
+            # a kept item is its own pointer (identity, no offset), as in the authors' tools
+            own = np.zeros(items.size, bool)
+            own[kept_local] = True
+            p_index = np.where(own, np.arange(items.size), parents.index)
+            p_tid = np.where(own, 0, parents.tid)
+            p_t = np.where(own[:, None], 0, parents.translation)
+            empty = rows == EMPTY
+            child_pos = np.searchsorted(items, np.where(empty, items[0] if items.size else 0, rows))
+            # one padding entry: an empty grid has no items, and empty slots read it
+            u_of = np.append(np.searchsorted(kept_local, p_index), 0)
+            p_tid, p_t = np.append(p_tid, 0), np.concatenate([p_t, np.zeros((1, 3), np.int64)])
+            li = level + 1 - 3
+            items_up[li] = np.where(empty, EMPTY, u_of[child_pos]).astype(np.int32)
+            trans_up[li] = np.where(empty, 0, index_of[p_tid[child_pos]]).astype(np.int32)
+            offsets[li] = np.where(empty[..., None], 0, p_t[child_pos]).astype(np.int8)
+            kept = items[kept_local]
+            cls = sa.class_of[level - 2][kept]
+            stabs[level - 2] = Stabilizers(sa.stabilizers[level - 2].ids[cls], sa.stabilizers[level - 2].sets)
+            sources[level - 2] = kept
+            if level == 2:
+                leaves = svdag.leaves[kept]
+            bar.update()
     # level N+1 in the S+A construction order: the authors keep their S+A level N+1 as it is,
     # and the encoding's reference-count ties start from that order
     from tsvdag.encoding import construction_order, pointers_of
