@@ -401,9 +401,47 @@ def _table_choice(refs: np.ndarray, inline_words: np.ndarray) -> np.ndarray:
 def encode(structure, config: str = "base", progress: bool = False) -> Encoded:
     """Encode an SVDAG or cube-group TransformDAG in the paper's 16-bit format; ``progress``:
     a bar over the levels on stderr."""
-    if config not in CONFIGS:
-        raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
+    return encode_many(structure, (config,), progress)[config]
+
+
+def encode_many(structure, configs, progress: bool = False) -> dict[str, Encoded]:
+    """:func:`encode` in each of ``configs``, sharing the work they have in common: the pointers
+    and the reference-count order (a sequential sort, the costliest step) are computed once."""
+    for config in configs:
+        if config not in CONFIGS:
+            raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
     p = pointers_of(structure)
+    for config in configs:
+        _check_config(p, config)
+    out = {}
+    with level_bar(progress, len(configs) * len(p.child_item) + 1, f"encode {'/'.join(configs)}") as bar:
+        leaf_order, orders = reference_order(p)
+        bar.update()  # the reference-count order costs about one level
+        for config in configs:
+            child_index = np.full(p.leaves.shape[0], -1, np.int64)
+            child_index[leaf_order] = np.arange(leaf_order.shape[0])
+            levels = []
+            for li, order in enumerate(orders):
+                levels.append(_encode_level(p, li, order, child_index, config))
+                child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
+                child_index[order] = levels[-1].node_offsets
+                bar.update()
+            out[config] = Encoded(
+                p.resolution,
+                config,
+                p.symmetry,
+                p.axis,
+                p.root_tid,
+                p.leaves[leaf_order],
+                tuple(levels),
+                p.perm8,
+                p.translation_level,
+            )
+    return out
+
+
+def _check_config(p: Pointers, config: str) -> None:
+    """Refuse an encoding that cannot hold the structure's transforms."""
     if config in ("ssvdag", "svdag32") and p.perm8:
         raise TsvdagInputError(
             f"the {config} encoding cannot store octant permutations: use base, tables or tables+huffman"
@@ -412,28 +450,6 @@ def encode(structure, config: str = "base", progress: bool = False) -> Encoded:
         raise TsvdagInputError("the SSVDAG encoding stores mirrors only: use a mirror-only method (S, ssvdag)")
     if config == "svdag32" and (p.symmetry or p.axis):
         raise TsvdagInputError("the SVDAG32 encoding has no transforms: use --method svdag")
-    with level_bar(progress, len(p.child_item) + 1, f"encode {config}") as bar:
-        leaf_order, orders = reference_order(p)
-        bar.update()  # the reference-count order costs about one level
-        child_index = np.full(p.leaves.shape[0], -1, np.int64)
-        child_index[leaf_order] = np.arange(leaf_order.shape[0])
-        levels = []
-        for li, order in enumerate(orders):
-            levels.append(_encode_level(p, li, order, child_index, config))
-            child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
-            child_index[order] = levels[-1].node_offsets
-            bar.update()
-    return Encoded(
-        p.resolution,
-        config,
-        p.symmetry,
-        p.axis,
-        p.root_tid,
-        p.leaves[leaf_order],
-        tuple(levels),
-        p.perm8,
-        p.translation_level,
-    )
 
 
 def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarray, config: str) -> EncodedLevel:

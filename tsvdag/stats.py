@@ -85,15 +85,11 @@ def _size_key(config: str) -> str:
 
 def _sizes(structure, configs: list[str], progress: bool, known: dict[str, int]) -> dict[str, int]:
     """Encoded bytes of ``structure`` per encoding in ``configs``, ``known`` ones reused."""
-    from tsvdag.dag import level_bar
-    from tsvdag.encoding import encode
+    from tsvdag.encoding import encode_many
 
-    out = {}
-    with level_bar(progress, len(configs), "sizes", unit="encoding") as bar:
-        for c in configs:
-            out[c] = known[c] if c in known else encode(structure, c).size_bytes
-            bar.update()
-    return out
+    missing = [c for c in configs if c not in known]
+    encoded = encode_many(structure, missing, progress) if missing else {}
+    return {c: known[c] if c in known else encoded[c].size_bytes for c in configs}
 
 
 def method_stats(structure) -> dict:
