@@ -16,8 +16,10 @@ as (low 32 bits, high 16 bits) and 64-bit leaves and table entries as two uint32
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import partial
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -140,19 +142,11 @@ def _compose(d: DeviceEncoding, a, b, perm8: bool):
     return rank
 
 
-def _split(d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool, axis: bool, perm8: bool = False):
-    """Pointer value -> (index uint32, cube transform id int32) at node level ``depth``
-    (structures without offsets; see :func:`_split_translated`)."""
-    index, tid, _ = _split_translated(d, depth, lo, hi, n, config, symmetry, axis, perm8)
-    return index, tid
-
-
-def _split_translated(
-    d: DeviceEncoding, depth: int, lo, hi, n, config: str, symmetry: bool, axis: bool, perm8: bool = False, lt: int = 0
-):
+def _split_translated(d: DeviceEncoding, depth, lo, hi, n, config: str, symmetry: bool, axis: bool, perm8: bool, lt):
     """Pointer value -> (index uint32, cube transform id int32, offset int32 (3,)) at node level
-    ``depth``; ``lt`` (static): the child level when the pointers carry offsets, else 0
-    (bit layout: :func:`tsvdag.decoding._split_translated`, DESIGN §5)."""
+    ``depth`` (traced); ``lt`` (traced int32): the child level when this level's pointers carry
+    offsets, else 0, or None (static) for formats without translations (bit layout:
+    :func:`tsvdag.decoding._split_translated`, DESIGN §5)."""
     off = jnp.zeros(3, jnp.int32)
     if config == "svdag32":
         return lo, jnp.int32(0), off
@@ -172,7 +166,10 @@ def _split_translated(
         s_lo, s_hi = _shr(lo, hi, jnp.uint32(16))
         tid = jnp.where(has, (lo & 0xFFFF).astype(jnp.int32), 0)
         return jnp.where(has, s_lo, lo), tid, off
-    bits, bias, field = jnp.uint32(lt + 1), jnp.int32(1 << lt), _U32((1 << (lt + 1)) - 1)
+    shifted = jnp.bool_(False) if lt is None else lt > 0
+    if lt is not None:  # offset fields of lt + 1 bits, biased by 2^lt
+        lt_u = jnp.maximum(lt, 1).astype(_U32)
+        bits, bias, field = lt_u + _U32(1), (_U32(1) << lt_u).astype(jnp.int32), (_U32(1) << (lt_u + _U32(1))) - _U32(1)
     if config == "tables+huffman":
         nbits = d.huff_bits[depth]
         mask = (_U32(1) << nbits.astype(_U32)) - _U32(1)
@@ -181,9 +178,9 @@ def _split_translated(
         lo, hi = _shr(lo, hi, length)
         if perm8:
             return lo, jnp.where(nbits > 0, sym, 0), off
-        if lt:  # the non-zero components, z in the lowest bits
-            axes = sym & 7
-            sym = sym >> 3
+        if lt is not None:  # at translation levels: the non-zero components, z in the lowest bits
+            axes = jnp.where(shifted, sym & 7, 0)
+            sym = jnp.where(shifted, sym >> 3, sym)
             comps = []
             for a in (2, 1, 0):
                 nz = ((axes >> a) & 1) == 1
@@ -197,15 +194,18 @@ def _split_translated(
         if axis:
             tid = tid | (sym << 3)
         return lo, jnp.where(nbits > 0, tid, 0), off
-    if symmetry or axis or lt:
-        has = (lo & 1) == 1
-        lo, hi = _shr(lo, hi, jnp.uint32(1))
-        if lt:  # tx, ty, tz, x in the lowest bits
+    if symmetry or axis or lt is not None:
+        flagged = jnp.bool_(symmetry or axis) | shifted  # a has-transform bit leads the value
+        has = flagged & ((lo & 1) == 1)
+        s_lo, s_hi = _shr(lo, hi, jnp.uint32(1))
+        lo, hi = jnp.where(flagged, s_lo, lo), jnp.where(flagged, s_hi, hi)
+        if lt is not None:  # tx, ty, tz, x in the lowest bits
+            moved = has & shifted
             comps = []
             for _ in range(3):
-                comps.append(jnp.where(has, (lo & field).astype(jnp.int32) - bias, 0))
+                comps.append(jnp.where(moved, (lo & field).astype(jnp.int32) - bias, 0))
                 s_lo, s_hi = _shr(lo, hi, bits)
-                lo, hi = jnp.where(has, s_lo, lo), jnp.where(has, s_hi, hi)
+                lo, hi = jnp.where(moved, s_lo, lo), jnp.where(moved, s_hi, hi)
             off = jnp.stack(comps)
         if symmetry:
             tid = jnp.where(has, (lo & 7).astype(jnp.int32), 0)
@@ -218,20 +218,26 @@ def _split_translated(
     return lo, tid, off
 
 
-def _query_one(
-    d: DeviceEncoding, xyz, root_tid, top: int, config: str, symmetry: bool, axis: bool, perm8: bool, t_level: int = 0
-):
-    p = xyz.astype(jnp.int32)
-    acc = root_tid
-    offset = jnp.int32(0)
-    alive = jnp.bool_(True)
+class _Walk(NamedTuple):
+    """State of one voxel's walk down the node levels."""
+
+    p: jax.Array  # int32 (3,) the voxel in the current node's frame
+    acc: jax.Array  # int32 () accumulated transform
+    offset: jax.Array  # int32 () word offset of the current node in its level (leaf index at the end)
+    alive: jax.Array  # bool () the path is still occupied
+
+
+def _query_one(d: DeviceEncoding, xyz, root_tid, top, config: str, symmetry: bool, axis: bool, perm8: bool, t_level):
+    """Occupancy of one voxel int32 (3,); ``top`` (traced int32) is log2 of the resolution, so one
+    executable serves every resolution; ``t_level`` (static) the highest translated child level."""
     svdag32 = config == "svdag32"
-    for depth in range(top - 2):  # node levels top .. 3
-        shift = top - 1 - depth  # the child level
-        x, y, z = p[0], p[1], p[2]
+
+    def level(depth, w: _Walk) -> _Walk:  # node level top - depth, children at level top - 1 - depth
+        shift = top - 1 - depth
+        x, y, z = w.p[0], w.p[1], w.p[2]
         world = ((x >> shift) & 1) | (((y >> shift) & 1) << 1) | (((z >> shift) & 1) << 2)
-        stored = d.perms[d.inverse[acc], world]
-        pos0 = d.level_base[depth] + offset
+        stored = d.perms[d.inverse[w.acc], world]
+        pos0 = d.level_base[depth] + w.offset
         header = d.words[pos0]
         if svdag32:
             code = jnp.where((header >> stored.astype(_U32)) & 1 == 1, 2, 0)
@@ -242,32 +248,36 @@ def _query_one(
             low = header & ((_U32(1) << (2 * stored).astype(_U32)) - 1)
             before = _popcount16(low & 0x5555) + 2 * _popcount16(low & 0xAAAA)
             pos = pos0 + 1 + before
-        alive &= code > 0
+        alive = w.alive & (code > 0)
         pos = jnp.where(alive, pos, 0)
         w0, w1, w2 = d.words[pos], d.words[pos + 1], d.words[pos + 2]
         lo = w0 | jnp.where(code >= 2, w1 << 16, _U32(0))
         hi = jnp.where(code >= 3, w2, _U32(0))
-        lt = shift if shift <= t_level else 0
+        lt = jnp.where(shift <= t_level, shift, 0) if t_level else None
         index, tid, off = _split_translated(d, depth, lo, hi, code, config, symmetry, axis, perm8, lt)
-        if lt:  # child = translate(T(item), t) in the slot frame: t seen from the world is acc's linear map of t
-            t_world = jnp.asarray(_CUBE_SIGNS, jnp.int32)[acc] * off[jnp.asarray(_CUBE_AXES, jnp.int32)[acc]]
+        p = w.p
+        if t_level:  # child = translate(T(item), t) in the slot frame: t seen from the world is acc's linear map of t
+            t_world = jnp.asarray(_CUBE_SIGNS, jnp.int32)[w.acc] * off[jnp.asarray(_CUBE_AXES, jnp.int32)[w.acc]]
             moved = p - t_world
             alive &= jnp.all((moved >> shift) == (p >> shift))  # shifted out of the child's cell: empty
             p = moved
-        if svdag32 and depth < top - 3:
-            index = index * 2
-        acc = _compose(d, acc, tid, perm8)
-        offset = jnp.where(alive, index.astype(jnp.int32), 0)
-    x, y, z = p[0], p[1], p[2]
-    q = d.perms[d.inverse[acc]]
+        if svdag32:  # node offsets count 32-bit words, leaf indices count leaves
+            index = jnp.where(depth < top - 3, index * 2, index)
+        acc = _compose(d, w.acc, tid, perm8)
+        return _Walk(p, acc, jnp.where(alive, index.astype(jnp.int32), 0), alive)
+
+    start = _Walk(xyz.astype(jnp.int32), root_tid, jnp.int32(0), jnp.bool_(True))
+    w = jax.lax.fori_loop(0, top - 2, level, start)
+    x, y, z = w.p[0], w.p[1], w.p[2]
+    q = d.perms[d.inverse[w.acc]]
     o_w = ((x >> 1) & 1) | (((y >> 1) & 1) << 1) | (((z >> 1) & 1) << 2)
     j_w = (x & 1) | ((y & 1) << 1) | ((z & 1) << 2)
     bit = (8 * q[o_w] + q[j_w]).astype(_U32)
-    leaf = jnp.where(bit < 32, d.leaf_lo[offset], d.leaf_hi[offset])
-    return alive & (((leaf >> (bit & 31)) & 1) == 1)
+    leaf = jnp.where(bit < 32, d.leaf_lo[w.offset], d.leaf_hi[w.offset])
+    return w.alive & (((leaf >> (bit & 31)) & 1) == 1)
 
 
-@partial(jax.jit, static_argnames=("top", "config", "symmetry", "axis", "perm8", "t_level"))
+@partial(jax.jit, static_argnames=("config", "symmetry", "axis", "perm8", "t_level"))
 def _query(d, xyz, root_tid, top, config, symmetry, axis, perm8, t_level=0):
     return jax.vmap(_query_one, in_axes=(None, 0, None, None, None, None, None, None, None))(
         d, xyz, root_tid, top, config, symmetry, axis, perm8, t_level
@@ -277,12 +287,26 @@ def _query(d, xyz, root_tid, top, config, symmetry, axis, perm8, t_level=0):
 jax.tree_util.register_dataclass(DeviceEncoding, data_fields=list(DeviceEncoding.__dataclass_fields__), meta_fields=[])
 
 
+MAX_NODE_LEVELS = 14  # levels 3..16: resolutions up to 65536
+
+
+def _levels_padded(d: DeviceEncoding) -> DeviceEncoding:
+    """The per-level arrays padded to :data:`MAX_NODE_LEVELS`, so the shapes (and the compiled
+    kernel) do not depend on the resolution."""
+    fields = ("level_base", "table_base", "huff_base", "huff_bits")
+    if d.level_base.shape[0] == MAX_NODE_LEVELS:
+        return d
+    return dataclasses.replace(
+        d, **{f: jnp.pad(getattr(d, f), (0, MAX_NODE_LEVELS - getattr(d, f).shape[0])) for f in fields}
+    )
+
+
 def query(enc: Encoded, voxels: np.ndarray, device: DeviceEncoding | None = None, batch: int = 1 << 16) -> np.ndarray:
     """Occupancy of voxels (int (k, 3) in [0, R)) from the encoded words: bool (k,).
 
     Batches are padded to ``batch`` so that one compiled kernel serves any query count."""
-    d = device if device is not None else to_device(enc)
-    top = enc.resolution.bit_length() - 1
+    d = _levels_padded(device if device is not None else to_device(enc))
+    top = jnp.int32(enc.resolution.bit_length() - 1)
     v = np.asarray(voxels, np.int32).reshape(-1, 3)
     out = np.zeros(v.shape[0], bool)
     for start in range(0, v.shape[0], batch):
