@@ -118,7 +118,8 @@ def main() -> None:
     name, dag = loaded
     res = dag.resolution
     voxels = tsvdag.expand(dag).to_voxels()
-    camera = default_camera(dag.resolution, bounds=(voxels.min(axis=0), voxels.max(axis=0) + 1))
+    bounds = (voxels.min(axis=0), voxels.max(axis=0) + 1)
+    camera = default_camera(dag.resolution, bounds=bounds, aspect=args.width / args.height)
     device = jax.devices()[0]
     n_rays = args.width * args.height
     runs, reference = [], None  # every format compiled and checked first, then timed in rounds

@@ -9,6 +9,16 @@ load average is recorded with every format: other processes on the 2 cores slow 
 runs most.
 
     python benchmarks/bench_traverse.py --repeats 5 --devices 1 2
+
+``--default-view`` measures what ``tsvdag render --stats`` reports instead: primary rays per
+second of ``FrameRenderer.primary`` at each scene's default view (``render.camera.default_camera``
+framing the occupied voxels, rays clipped to them), on every CPU device, for shared meshes
+voxelized at ``--resolution``. ``--before DIR`` also times an older ``render`` package found in
+DIR (e.g. ``git show`` of its files) in the same rounds, at its own default view (the grid
+[0, R]³ framed by its bounding sphere) and at the new one, so before / after are interleaved:
+
+    python benchmarks/bench_traverse.py --default-view --before /tmp/old --rounds 2 \
+        --mesh stanford_armadillo_86k.obj artist_dragon_tower_holes.obj --resolution 1024
 """
 
 from __future__ import annotations
@@ -24,7 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _results import write_results
+from _results import SHARED, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
@@ -37,6 +47,7 @@ FORMATS = [
     ("SA+T", "tables+huffman"),
 ]
 VIEW = (0.75, 0.55, 1.0)  # from +x, +y, +z, slightly above (y is up)
+DEFAULT_VIEW_MESHES = ("stanford_armadillo_86k.obj", "artist_dragon_tower_holes.obj")
 
 
 def camera_rays(resolution: int, width: int, height: int, fov: float = 40.0, distance: float = 1.6):
@@ -138,6 +149,170 @@ def measure(args) -> dict:
     }
 
 
+DEFAULT_VIEW_FORMATS = [("SA", "tables+huffman"), ("svdag", "svdag32")]
+
+
+def grid_view(resolution: int, width: int, height: int) -> dict:
+    """The default camera before the occupied box was framed: the grid's bounding sphere (times
+    1.05) in the vertical field of view (40°), from VIEW, looking at the grid's centre."""
+    centre = np.full(3, resolution / 2)
+    radius = 0.5 * np.sqrt(3) * resolution * 1.05
+    view = np.asarray(VIEW) / np.linalg.norm(VIEW)
+    eye = centre + radius / np.sin(np.radians(20.0)) * view
+    return {"eye": eye.tolist(), "target": centre.tolist(), "up": [0.0, 1.0, 0.0], "fov": 40.0}
+
+
+def build_mesh_files(meshes: list, res: int, formats: list, directory: str) -> list[dict]:
+    """Voxelize each mesh at ``res`` and encode it in every format (``tsvdag encode``'s path);
+    returns one entry per file with both default views' cameras (new: framing the occupied box)."""
+    from render.bounds import occupied_bounds
+    from render.camera import default_camera
+    from tsvdag.dag import build_svdag
+    from tsvdag.encoding import encode
+    from tsvdag.fileformat import write_tsvdag
+    from tsvdag.inputs import load_input
+    from tsvdag.methods import build_dag
+
+    entries = []
+    for mesh in meshes:
+        svdag = build_svdag(load_input(str(mesh), res, 6, progress=False).bricks)
+        for method, config in formats:
+            enc = encode(svdag if method == "svdag" else build_dag(svdag, method), config)
+            path = Path(directory) / f"{Path(mesh).stem}_{method.replace('+', '')}_{config.replace('+', '_')}.tsvdag"
+            write_tsvdag(path, enc, method=method, group_order=48)
+            bounds = occupied_bounds(enc)
+            cam = default_camera(res, bounds, aspect=16 / 9)
+            framed = {k: np.asarray(getattr(cam, k)).tolist() for k in ("eye", "target", "up", "fov")}
+            entries.append(
+                {
+                    "scene": Path(mesh).stem,
+                    "resolution": res,
+                    "method": method,
+                    "encoding": config,
+                    "size_bytes": enc.size_bytes,
+                    "file": str(path),
+                    "occupied_bounds": bounds.tolist(),
+                    "cameras": {"grid": grid_view(res, 1920, 1080), "framed": framed},
+                }
+            )
+            print(f"built {path.name}: box {bounds.tolist()}", flush=True)
+    return entries
+
+
+def measure_views(args) -> list[dict]:
+    """One process, every CPU device, the ``render`` package on sys.path: primary rays/s of
+    ``FrameRenderer.primary`` for every file and view of args.plan, interleaved rounds."""
+    from render.traverse import configure_cpu
+
+    configure_cpu()
+    import jax
+
+    import render
+    from render.camera import make_camera
+    from render.pathtrace import FrameRenderer, shading
+    from render.traverse import intersect, prepare
+    from tsvdag.fileformat import read_tsvdag
+
+    plan = json.loads(Path(args.plan).read_text())
+    runs = []
+    for entry in plan:
+        enc = read_tsvdag(entry["file"])[0]
+        fr = FrameRenderer(
+            intersect, prepare(enc), args.width, args.height, 4, shading=shading(resolution=enc.resolution)
+        )
+        for view, c in entry["cameras"].items():
+            cam = make_camera(c["eye"], c["target"], c["up"], c["fov"])
+            t0 = time.perf_counter()
+            hits = jax.block_until_ready(fr.primary(cam))  # compiles once per renderer
+            runs.append(
+                {
+                    "entry": entry,
+                    "view": view,
+                    "fr": fr,
+                    "cam": cam,
+                    "first_s": time.perf_counter() - t0,
+                    "hit_fraction": float(np.mean(np.asarray(hits.t) >= 0)),
+                    "voxel_sum": int(np.asarray(hits.voxel).astype(np.int64).sum()),
+                    "times": [],
+                }
+            )
+    for _ in range(args.repeats):
+        for r in runs:
+            t0 = time.perf_counter()
+            jax.block_until_ready(r["fr"].primary(r["cam"]))
+            r["times"].append(time.perf_counter() - t0)
+    out = []
+    for r in runs:
+        e = r["entry"]
+        out.append(
+            {k: e[k] for k in ("scene", "resolution", "method", "encoding", "size_bytes", "occupied_bounds")}
+            | {
+                "view": r["view"],
+                "camera": e["cameras"][r["view"]],
+                "render_package": str(Path(render.__file__).parent),
+                "devices": len(jax.local_devices()),
+                "rays": args.width * args.height,
+                "hit_fraction": r["hit_fraction"],
+                "voxel_sum": r["voxel_sum"],
+                "first_call_s": r["first_s"],
+                "runs_s": r["times"],
+                "rays_per_s": args.width * args.height / statistics.median(r["times"]),
+                "load_average_1min": os.getloadavg()[0],
+            }
+        )
+    return out
+
+
+def default_view_main(args) -> None:
+    """--default-view: build the mesh files once, then for each round one process per render
+    package (the new one, and --before's), each timing every file at both views."""
+    if args.child:
+        print("RESULT " + json.dumps(measure_views(args)))
+        return
+    files = tempfile.TemporaryDirectory()
+    plan = build_mesh_files(args.mesh, args.resolution, DEFAULT_VIEW_FORMATS, files.name)
+    plan_path = Path(files.name) / "plan.json"
+    plan_path.write_text(json.dumps(plan))
+    packages = {"after": str(ROOT)} | ({"before": str(Path(args.before).resolve())} if args.before else {})
+    results = []
+    for round_ in range(args.rounds):
+        for label, where in packages.items():
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join([where, str(ROOT), os.environ.get("PYTHONPATH", "")]))
+            env.pop("XLA_FLAGS", None)
+            cmd = [sys.executable, __file__, "--default-view", "--child", "--plan", str(plan_path)]
+            cmd += ["--width", str(args.width), "--height", str(args.height), "--repeats", str(args.repeats)]
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env).stdout
+            for r in json.loads(next(line for line in out.splitlines() if line.startswith("RESULT "))[7:]):
+                r |= {"code": label, "round": round_}
+                results.append(r)
+                print(
+                    f"{label:6s} round {round_}  {r['scene']:28s} {r['method']:5s} {r['encoding']:15s} {r['view']:6s} "
+                    f"hits {r['hit_fraction']:.3f}  {r['rays_per_s'] / 1e6:.2f} M rays/s  "
+                    f"load {r['load_average_1min']:.1f}",
+                    flush=True,
+                )
+    summary = {}
+    for r in results:  # median over rounds of each round's median
+        key = f"{r['code']} {r['scene']} {r['method']}/{r['encoding']} {r['view']} view"
+        summary.setdefault(key, []).append(r["rays_per_s"])
+    summary = {k: statistics.median(v) for k, v in summary.items()}
+    for k, v in summary.items():
+        print(f"{k}: {v / 1e6:.2f} M rays/s")
+    write_results(
+        args.out or str(ROOT / "benchmarks" / "results" / "traverse_default_view.json"),
+        "traverse_default_view",
+        results,
+        width=args.width,
+        height=args.height,
+        resolution=args.resolution,
+        meshes=[str(m) for m in args.mesh],
+        rays_per_s_median=summary,
+        note="'after' at its 'framed' view is what tsvdag render --stats reports now; 'before' at its 'grid' "
+        "view is what it reported before the default camera framed the occupied voxels",
+        cpus=os.cpu_count(),
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scene", default="bunny:2048")
@@ -148,8 +323,25 @@ def main() -> None:
     ap.add_argument("--formats", nargs="+", default=[f"{m}:{c}" for m, c in FORMATS], help="METHOD:ENCODING")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--files", help=argparse.SUPPRESS)
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "traverse.json"))
+    ap.add_argument(
+        "--out", help="results JSON (default benchmarks/results/traverse.json, or traverse_default_view.json)"
+    )
+    ap.add_argument("--default-view", action="store_true", help="FrameRenderer.primary at each mesh's default view")
+    ap.add_argument(
+        "--mesh",
+        nargs="+",
+        default=[str(SHARED / "meshes" / m) for m in DEFAULT_VIEW_MESHES],
+        help="--default-view inputs",
+    )
+    ap.add_argument("--resolution", type=int, default=1024, help="--default-view: voxelization resolution")
+    ap.add_argument("--before", help="--default-view: a directory holding an older render package to time too")
+    ap.add_argument("--rounds", type=int, default=2, help="--default-view: processes per package, interleaved")
+    ap.add_argument("--plan", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.default_view:
+        default_view_main(args)
+        return
+    args.out = args.out or str(ROOT / "benchmarks" / "results" / "traverse.json")
     args.formats = [tuple(f.split(":")) for f in args.formats]
     if args.child:
         args.devices = args.devices[0]

@@ -129,7 +129,7 @@ def main() -> None:
             continue
         label, svdag, bounds = found
         res = svdag.resolution
-        camera = default_camera(res, bounds=bounds)
+        camera = default_camera(res, bounds=bounds, aspect=args.width / args.height)
         raw[label] = {"resolution": res, "camera_bounds": [b.tolist() for b in bounds], "formats": {}}
         built, build_s, reference = {}, {}, None
         for name, method, config in formats:

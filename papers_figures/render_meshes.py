@@ -71,7 +71,7 @@ def main() -> None:
         enc = encode(tsvdag.build_dag(bricks, args.method), args.encoding)
         build_s = time.perf_counter() - t0
         view, up = VIEWS.get(name, (DEFAULT_VIEW, DEFAULT_UP))
-        camera = frame_bounds(lo, hi, view=view, up=up, margin=1.0)
+        camera = frame_bounds(lo, hi, view=view, up=up, aspect=args.width / args.height)
         sh = shading(ALBEDO, background=BACKGROUND, gradient=GRADIENT, resolution=enc.resolution)
         renderer = FrameRenderer(intersect, prepare(enc), args.width, args.height, args.bounces, shading=sh)
         image, frame_s = renderer.render(camera, args.spp)

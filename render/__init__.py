@@ -5,10 +5,34 @@ encoded format (paper §5.3, DESIGN §7) and its numpy DDA oracle.
 ``intersect(scene, origin, direction)`` is the traceable kernel (first voxel hit, t, normal);
 ``trace`` is its compiled, multi-device host wrapper; ``configure_cpu`` (call before JAX starts)
 asks for one CPU device per core; ``compile_unsplit`` compiles a lowered function that calls
-``intersect`` the way ``trace`` does; ``dda`` is the oracle.
+``intersect`` the way ``trace`` does; ``occupied_bounds`` is the box around a structure's voxels
+that the renderer frames and clips rays to; ``dda`` is the oracle.
+
+The names are loaded on first use, so that the numpy-only modules (:mod:`render.bounds`,
+:mod:`render.camera`, :mod:`render.devices`) import without JAX: ``tsvdag render`` checks its
+input before it pays for JAX.
 """
 
-from render.dda import dda
-from render.traverse import Scene, compile_unsplit, configure_cpu, intersect, prepare, trace
+from importlib import import_module
 
-__all__ = ["Scene", "compile_unsplit", "configure_cpu", "dda", "intersect", "prepare", "trace"]
+_HOMES = {
+    "Scene": "render.traverse",
+    "compile_unsplit": "render.traverse",
+    "intersect": "render.traverse",
+    "prepare": "render.traverse",
+    "trace": "render.traverse",
+    "configure_cpu": "render.devices",
+    "dda": "render.dda",
+    "occupied_bounds": "render.bounds",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name in _HOMES:
+        return getattr(import_module(_HOMES[name]), name)
+    try:  # a submodule not imported yet (``import render; render.traverse``)
+        return import_module(f"render.{name}")
+    except ModuleNotFoundError:
+        raise AttributeError(f"module 'render' has no attribute {name!r}") from None

@@ -11,7 +11,8 @@ Each iteration runs three stages, each written for one lane and ``vmap``ped:
 
 A lane whose ray ends (hit, or nothing left on the stack) takes the next ray of one shared
 queue, every REFILL_EVERY steps, so the loop costs about the mean number of nodes per ray
-rather than the longest ray of a tile.
+rather than the longest ray of a tile. The queue lists only the rays that enter the scene's
+occupied box (:func:`live_first`): the others never take a lane.
 
 XLA:CPU notes, all measured on the 2-core machine (bunny 2048, 1080p): every stage is computed
 inside a ``cond`` branch (:func:`_staged`), or XLA recomputes the shared work in every fused
@@ -42,6 +43,19 @@ LANES = 2048  # rays in flight per device: wide enough to amortise XLA's per-op 
 def _ctz(x):
     """Trailing zeros of int32 x (32 for 0)."""
     return jax.lax.population_count((x & -x) - 1)
+
+
+def live_first(live: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(a permutation int32 (C,) listing the indices where ``live`` (bool (C,)) is True first,
+    each group in its order, the number live int32 ()): a stable partition in O(C), no sort (one
+    ``associative_scan``, 2x faster than ``jnp.cumsum`` on XLA:CPU, and one scatter: 5 ms per
+    million rays)."""
+    a = live.astype(_I32)
+    upto = jax.lax.associative_scan(jnp.add, a)  # inclusive
+    count = upto[-1]
+    i = jnp.arange(a.shape[0], dtype=_I32)
+    dest = jnp.where(live, upto - 1, count + i - upto)
+    return jnp.zeros_like(a).at[dest].set(i, unique_indices=True), count
 
 
 def _staged(fn, args, go):
@@ -153,7 +167,7 @@ def _descend_stage(s: Scene, choice, pos, ray):
     return child_off, child_acc, _pack([shift[a] + t[a] for a in range(3)]), lo, hi
 
 
-def _body(s: Scene, rays: tuple, lanes: int, carry):
+def _body(s: Scene, rays: tuple, queue, count, carry):
     """One step of every lane: enter one node, push / pop / finish; every REFILL_EVERY steps the
     lanes that finished write their hit and take the next rays of the queue, the others wait
     with t_min = +inf (they miss at once and keep their hit)."""
@@ -205,14 +219,15 @@ def _body(s: Scene, rays: tuple, lanes: int, carry):
         new, ray, out, next_ray = args
         rid = new[_RID]
         hx, hy, hz = new[_HX], new[_HY], new[_HZ]
-        where = jnp.where(done & (hx >= 0), rid, m)  # rid = m (idle) or a miss: dropped
+        # a hit goes to its ray's place; idle lanes (rid >= count) and misses are dropped
+        where = jnp.where(done & (hx >= 0) & (rid < count), queue[jnp.minimum(rid, m - 1)], m)
         out = (out[0].at[where].set(hx | (hy << 16), mode="drop"), out[1].at[where].set(hz, mode="drop"))
         # finished lanes take the next rays of the queue in lane order: a contiguous block, so
         # the gathers below stay within a few cache lines
         take = done.astype(_I32)
         rank = jnp.cumsum(take) - take
-        rid = jnp.where(done, jnp.minimum(next_ray + rank, m), rid)
-        r = jnp.minimum(rid, m - 1)  # idle lanes reread the last ray
+        rid = jnp.where(done, jnp.minimum(next_ray + rank, count), rid)
+        r = queue[jnp.minimum(rid, m - 1)]  # idle lanes read a ray that misses the box: t_min = +inf
         new = list(new)
         new[_RID] = rid
         for a in range(3):
@@ -228,13 +243,17 @@ def _body(s: Scene, rays: tuple, lanes: int, carry):
     return new, ray, stack, out, next_ray, it + 1, trans, tstack
 
 
-def persistent(s: Scene, rays: tuple, lanes: int):
+def persistent(s: Scene, rays: tuple, lanes: int, queue=None, count=None):
     """Hit voxel int32 (M, 3) (-1: miss) of every prepared ray (``rays``: 7 float32 (M,) rows,
-    see the lane state above), and the number of loop iterations. ``lanes`` rays are in flight;
-    a lane that finishes takes the next ray of one shared queue (in ray order) soon after, so
-    short and long rays cost about their mean length, not the longest, and the rays in flight
-    stay within a window of about ``lanes`` consecutive rays (coherent, cache-friendly)."""
+    see the lane state above), and the number of loop iterations. Only the first ``count``
+    (int32 ()) rays of ``queue`` (int32 (M,), ray indices; default: all, in order) are traced;
+    every other ray must have t_min = +inf and misses. ``lanes`` rays are in flight; a lane that
+    finishes takes the next ray of the queue soon after, so short and long rays cost about their
+    mean length, not the longest, and the rays in flight stay within a window of about ``lanes``
+    consecutive rays (coherent, cache-friendly)."""
     m = rays[0].shape[0]
+    if queue is None:
+        queue, count = jnp.arange(m, dtype=_I32), _I32(m)
     rid = jnp.arange(lanes, dtype=_I32)
     zero = jnp.zeros(lanes, _I32)
     ints = [zero] * 12
@@ -243,7 +262,7 @@ def persistent(s: Scene, rays: tuple, lanes: int):
     ints[_ACC] = jnp.broadcast_to(s.root_tid, (lanes,))
     for a in range(3):
         ints[_HX + a] = jnp.full(lanes, -1, _I32)
-    r = jnp.minimum(rid, m - 1)
+    r = queue[jnp.minimum(rid, m - 1)]
     stack = tuple(jnp.zeros((s.top + 1, lanes), _I32) for _ in range(2))
     out = (jnp.full(m, -1, _I32), jnp.full(m, -1, _I32))
     trans = tstack = ()
@@ -254,7 +273,7 @@ def persistent(s: Scene, rays: tuple, lanes: int):
     # it starts at 1: the first refill comes after one step. Run until every lane has written its
     # last ray (a lane's rid becomes M, idle, only on a refill step, after its hit went out)
     _, _, _, out, _, it, _, _ = jax.lax.while_loop(
-        lambda c: jnp.any(c[0][_RID] < m), partial(_body, s, tuple(rays), lanes), carry
+        lambda c: jnp.any(c[0][_RID] < count), partial(_body, s, tuple(rays), queue, count), carry
     )
     xy, z = out
     voxel = jnp.stack([xy & 0xFFFF, (xy >> 16) & 0xFFFF, z], axis=1)

@@ -20,7 +20,7 @@ that any level's occupancy is a single gather. Offsets: a node (level >= 3) is i
 a leaf (level 2) its leaf index; a 2³ byte (level 1) ``leaf * 8 + stored octant``. Small tables
 are flattened (one-dimensional gathers are cheapest in XLA:CPU), the decoding tables share one
 padded array (:func:`_lookup`), Huffman symbol and length share an int32, and every array is
-padded to a size bucket so that scenes of one format and similar size share one compiled kernel.
+padded to a power-of-two size bucket so that scenes of one format share a few compiled kernels.
 """
 
 from __future__ import annotations
@@ -32,18 +32,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from tsvdag.encoding import Encoded
-from tsvdag.query import to_device
 
 _U32 = jnp.uint32
 _I32 = jnp.int32
 
 
 def bucket(n: int) -> int:
-    """Smallest size >= max(n, 64) of the form m·2^k with m in {4, 5, 6, 7} (at most 25 %
-    padding; small scenes share one size)."""
-    n = max(int(n), 64)
-    k = max(n.bit_length() - 3, 0)
-    return -(-n // (1 << k)) * (1 << k)
+    """Smallest power of two >= max(n, 64): one size per octave, so that a handful of compiled
+    kernels (and of entries in the persistent compilation cache) serve every scene of a format
+    and resolution; padding costs memory only (at most 2x), never steps."""
+    return 1 << (max(int(n), 64) - 1).bit_length()
 
 
 def _pad(a: np.ndarray, n: int | None = None) -> np.ndarray:
@@ -69,12 +67,37 @@ def _lookup(*parts: np.ndarray) -> dict:
     )
 
 
+def _levels(enc: Encoded) -> tuple[np.ndarray, ...]:
+    """The node levels, top first, on the host: words uint16 (W,) of every level then 4 zero
+    words (pointer reads past the end); pointer table uint64 (E,); Huffman decode table int64
+    (K,) (symbol | length << 16); per level int32 (levels, 4): word base, table base, Huffman
+    table base, Huffman code bits. The layout of :func:`tsvdag.query.to_device`, kept in numpy
+    (its device arrays would be read back, and each upload compiles a small staging function)."""
+    from tsvdag.huffman import canonical_codes, decode_table
+
+    levels = list(reversed(enc.levels))
+    words = np.concatenate([lv.words.astype(np.uint16) for lv in levels] + [np.zeros(4, np.uint16)])
+    table = np.concatenate([lv.table.astype(np.uint64) for lv in levels] + [np.zeros(1, np.uint64)])
+    huff, params = [], []
+    w = t = h = 0
+    for lv in levels:
+        bits = int(lv.code_lengths.max()) if lv.code_lengths.size else 0
+        if enc.config == "tables+huffman" and bits > 0:
+            sym, length = decode_table(lv.code_lengths, canonical_codes(lv.code_lengths))
+        else:
+            sym, length, bits = np.zeros(1, np.int64), np.zeros(1, np.int64), 0
+        huff.append(sym.astype(np.int64) | (length.astype(np.int64) << 16))
+        params.append((w, t, h, bits))
+        w, t, h = w + lv.words.shape[0], t + lv.table.shape[0], h + sym.shape[0]
+    huff = np.concatenate(huff + [np.zeros(1, np.int64)])
+    return words, table, huff, np.array(params, np.int32).reshape(-1, 4)
+
+
 def device_tables(enc: Encoded) -> dict:
     """Host arrays of the device layout (shapes in :class:`render.traverse.Scene`)."""
     from groups import named_group
 
-    d = to_device(enc)  # levels top first, 64-bit values split, Huffman decode tables
-    node_words = np.asarray(d.words).astype(np.uint16)  # ends with 4 zero words (pointer reads)
+    node_words, table, huff, params = _levels(enc)
     leaves = np.append(enc.leaves.astype("<u8"), np.uint64(0))  # a zero leaf pads empty grids
     leaf_bytes = leaves.view(np.uint8).reshape(-1, 8)
     leaf_mask = np.packbits(leaf_bytes != 0, axis=1, bitorder="little")[:, 0]
@@ -93,11 +116,7 @@ def device_tables(enc: Encoded) -> dict:
         bitperm = np.zeros((perms.shape[0], 256), np.uint8)
         for j in range(8):  # ray-space bit j = stored bit perms[t, j]
             bitperm |= (((m[None, :] >> perms[:, j : j + 1]) & 1) << j).astype(np.uint8)
-    huff = np.asarray(d.huff_symbol).astype(np.int64) | (np.asarray(d.huff_length).astype(np.int64) << 16)
-    # per node level (top first): word base, table base, Huffman table base, Huffman code bits
-    params = np.stack(
-        [np.asarray(d.level_base), np.asarray(d.table_base), np.asarray(d.huff_base), np.asarray(d.huff_bits)], 1
-    )
+    compose = cube.table if cube.table is not None else np.zeros((1, 1), np.int32)  # 8!: composed in-kernel
     from tsvdag.decoding import CUBE_AXES, CUBE_SIGNS
 
     # the linear part of cube transform a (translations, §4.2): world axis i takes ±t[axis],
@@ -109,11 +128,11 @@ def device_tables(enc: Encoded) -> dict:
         mask_base=np.int32(mask_base),
         byte_base=np.int32(byte_base),
         **_lookup(
-            _pad(np.asarray(d.table_lo).view(np.int32)),
-            _pad(np.asarray(d.table_hi).view(np.int32)),
+            _pad((table & np.uint64(0xFFFFFFFF)).astype(np.uint32).view(np.int32)),
+            _pad((table >> np.uint64(32)).astype(np.uint32).view(np.int32)),
             _pad(huff.astype(np.int32)),
-            np.asarray(d.compose).astype(np.int32).reshape(-1),
-            _pad(params.astype(np.int32).reshape(-1), 4 * max(1, params.shape[0])),
+            compose.astype(np.int32).reshape(-1),
+            _pad(params.reshape(-1), 4 * max(1, params.shape[0])),
         ),
         perms=perms.reshape(-1),
         inverse=inverse,

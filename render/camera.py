@@ -11,17 +11,16 @@ and up' = right × forward (so u grows to the right and v upwards on screen). ``
 replaces the 0.5 offsets by samples in [0, 1) for antialiasing.
 
 Camera values are array arguments of one jitted function per (width, height): a new camera
-never recompiles.
+never recompiles. Building and parsing cameras is numpy alone, so ``tsvdag render`` checks a
+``--camera`` before it imports JAX; only :func:`camera_basis` and :func:`primary_rays` use it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import partial
+from functools import cache
+from typing import NamedTuple
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from tsvdag.errors import TsvdagInputError
@@ -34,9 +33,7 @@ DEFAULT_UP = (0.0, 1.0, 0.0)
 _KEYS = ("eye", "target", "up", "fov")
 
 
-@partial(jax.tree_util.register_dataclass, data_fields=["eye", "target", "up", "fov"], meta_fields=[])
-@dataclass(frozen=True)
-class Camera:
+class Camera(NamedTuple):
     """A pinhole camera, all float32 numpy arrays (a JAX pytree, so jitted code takes it as data):
     eye (3,), target (3,), up (3,) in grid coordinates; fov () vertical field of view in degrees.
     Build it with :func:`make_camera`, which checks the values."""
@@ -65,22 +62,46 @@ def make_camera(eye, target, up=DEFAULT_UP, fov: float = DEFAULT_FOV) -> Camera:
     return Camera(eye.astype(f32), target.astype(f32), up.astype(f32), np.asarray(fov, f32))
 
 
-def frame_bounds(lo, hi, fov: float = DEFAULT_FOV, view=DEFAULT_VIEW, up=DEFAULT_UP, margin: float = 1.05) -> Camera:
-    """A camera looking at the centre of the box [lo, hi] from direction ``view``, far enough
-    that the box's bounding sphere (times ``margin``) fits the vertical field of view."""
-    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+def frame_bounds(
+    lo, hi, fov: float = DEFAULT_FOV, view=DEFAULT_VIEW, up=DEFAULT_UP, margin: float = 1.05, aspect: float = 1.0
+) -> Camera:
+    """A camera looking at the centre of the box [lo, hi] from direction ``view``, as near as it
+    can be with all 8 corners of the box in the picture: inside the vertical field of view and
+    the horizontal one of an image ``aspect`` = width / height times as wide (the default 1 fits
+    every landscape image), both narrowed by ``margin``."""
+    lo, hi = np.asarray(lo, np.float64).reshape(3), np.asarray(hi, np.float64).reshape(3)
     centre = 0.5 * (lo + hi)
-    radius = 0.5 * float(np.linalg.norm(hi - lo)) * margin
-    v = np.asarray(view, np.float64)
-    distance = max(radius, 1e-3) / math.sin(math.radians(fov) / 2)
-    return make_camera(centre + distance * v / np.linalg.norm(v), centre, up, fov)
+    back = np.asarray(view, np.float64) / np.linalg.norm(view)  # from the centre to the eye
+    forward = -back
+    right = np.cross(forward, np.asarray(up, np.float64))
+    right /= np.linalg.norm(right)
+    upward = np.cross(right, forward)
+    corners = np.array([[(lo, hi)[k >> a & 1][a] for a in range(3)] for k in range(8)]) - centre
+    depth = corners @ forward  # along the view, from the centre
+    tan_v = math.tan(math.radians(fov) / 2) / margin
+    # corner k is in the picture iff |x_k| <= (distance + depth_k) * tan on both screen axes
+    need = np.maximum(np.abs(corners @ upward) / tan_v, np.abs(corners @ right) / (tan_v * aspect)) - depth
+    size = max(float(np.abs(hi - lo).max()), 1e-3)
+    distance = max(float(need.max()), float(-depth.min()) + 1e-3 * size)  # every corner in front
+    return make_camera(centre + distance * back, centre, up, fov)
 
 
-def default_camera(resolution: int, bounds=None) -> Camera:
-    """The oblique default view of a scene of ``resolution``³ framing [0, R]³ (or ``bounds`` =
-    (lo, hi), e.g. the occupied voxels' box, from the same direction)."""
-    lo, hi = bounds if bounds is not None else ((0, 0, 0), (resolution,) * 3)
-    return frame_bounds(lo, hi)
+def _box(resolution: int, bounds):
+    """(lo, hi) of ``bounds``, or of the grid [0, R]³ when it is None or empty."""
+    if bounds is not None:
+        lo, hi = (np.asarray(b, np.float64).reshape(3) for b in bounds)
+        if np.all(lo < hi):
+            return lo, hi
+    return np.zeros(3), np.full(3, float(resolution))
+
+
+def default_camera(resolution: int, bounds=None, aspect: float = 1.0) -> Camera:
+    """The oblique default view of a scene of ``resolution``³ framing ``bounds`` = (lo, hi) in
+    grid coordinates (e.g. :func:`render.bounds.occupied_bounds`, the occupied voxels' box), or
+    the grid [0, R]³ when bounds is None or empty, for images ``aspect`` = width / height wide
+    (:func:`frame_bounds`)."""
+    lo, hi = _box(resolution, bounds)
+    return frame_bounds(lo, hi, aspect=aspect)
 
 
 def _numbers(key: str, text: str, count: int) -> list[float]:
@@ -96,10 +117,11 @@ def _numbers(key: str, text: str, count: int) -> list[float]:
     return values
 
 
-def parse_camera(spec: str, resolution: int) -> Camera:
+def parse_camera(spec: str, resolution: int, bounds=None, aspect: float = 1.0) -> Camera:
     """Camera from ``eye=X,Y,Z,target=X,Y,Z,fov=DEG[,up=X,Y,Z]`` in grid coordinates (any order);
-    a key left out keeps the value of :func:`default_camera` (``fov=25`` alone zooms it in)."""
-    base = default_camera(resolution)
+    a key left out keeps the value of ``default_camera(resolution, bounds, aspect)`` (``fov=25``
+    alone zooms it in)."""
+    base = default_camera(resolution, bounds, aspect)
     values = {"eye": base.eye, "target": base.target, "up": base.up, "fov": float(base.fov)}
     # Commas separate both keys and coordinates: a token holding '=' starts a new key.
     groups: list[list[str]] = []
@@ -124,8 +146,10 @@ def parse_camera(spec: str, resolution: int) -> Camera:
     return make_camera(values["eye"], values["target"], values["up"], values["fov"])
 
 
-def camera_basis(camera: Camera) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """(forward, right, up') unit float32 (3,) each, traceable."""
+def camera_basis(camera: Camera):
+    """(forward, right, up') unit float32 jax arrays (3,) each, traceable."""
+    import jax.numpy as jnp
+
     forward = jnp.asarray(camera.target, jnp.float32) - jnp.asarray(camera.eye, jnp.float32)
     forward = forward / jnp.linalg.norm(forward)
     right = jnp.cross(forward, jnp.asarray(camera.up, jnp.float32))
@@ -133,23 +157,44 @@ def camera_basis(camera: Camera) -> tuple[jax.Array, jax.Array, jax.Array]:
     return forward, right, jnp.cross(right, forward)
 
 
-@partial(jax.jit, static_argnames=("width", "height"))
-def primary_rays(camera: Camera, width: int, height: int, jitter: jax.Array | None = None):
-    """Primary rays: origin float32 (H, W, 3) (the eye everywhere) and unit direction float32
-    (H, W, 3) through the pixel centres, or through pixel + jitter for jitter float32 (H, W, 2)
-    in [0, 1) (x then y offset within the pixel)."""
+def pixel_rays(camera: Camera, width: int, height: int, i, j, dx, dy):
+    """Rays through points of pixels: row i, column j int32 (N,), offsets dx, dy float32 (N,)
+    within the pixel (0.5: the centre). Returns origin, unit direction float32 (N, 3), traceable.
+    Written per component: reductions over a size-3 axis are slow in XLA:CPU (a 1080p frame's
+    norm took 0.12 s as one)."""
+    import jax.numpy as jnp
+
     forward, right, up = camera_basis(camera)
     half = jnp.tan(jnp.deg2rad(jnp.asarray(camera.fov, jnp.float32)) / 2)
-    j = jnp.arange(width, dtype=jnp.float32)[None, :]
-    i = jnp.arange(height, dtype=jnp.float32)[:, None]
+    u = (2 * (j.astype(jnp.float32) + dx) / width - 1) * half * (width / height)
+    v = (1 - 2 * (i.astype(jnp.float32) + dy) / height) * half
+    d = [forward[a] + u * right[a] + v * up[a] for a in range(3)]
+    norm = jnp.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    direction = jnp.stack([c / norm for c in d], axis=-1)
+    return jnp.broadcast_to(jnp.asarray(camera.eye, jnp.float32), direction.shape), direction
+
+
+def _primary_rays(camera: Camera, width: int, height: int, jitter=None):
+    import jax.numpy as jnp
+
+    i, j = (a.reshape(-1) for a in jnp.meshgrid(jnp.arange(height), jnp.arange(width), indexing="ij"))
     if jitter is None:
-        dx = dy = jnp.float32(0.5)
+        dx = dy = jnp.full(i.shape, 0.5, jnp.float32)
     else:
-        dx, dy = jitter[..., 0], jitter[..., 1]
-    u = (2 * (j + dx) / width - 1) * half * (width / height)
-    v = (1 - 2 * (i + dy) / height) * half
-    u, v = jnp.broadcast_to(u, (height, width)), jnp.broadcast_to(v, (height, width))
-    d = forward + u[..., None] * right + v[..., None] * up
-    d = d / jnp.linalg.norm(d, axis=-1, keepdims=True)
-    origin = jnp.broadcast_to(jnp.asarray(camera.eye, jnp.float32), d.shape)
-    return origin, d
+        dx, dy = jitter[..., 0].reshape(-1), jitter[..., 1].reshape(-1)
+    origin, direction = pixel_rays(camera, width, height, i, j, dx, dy)
+    return origin.reshape(height, width, 3), direction.reshape(height, width, 3)
+
+
+@cache
+def _primary_rays_jit():
+    import jax
+
+    return jax.jit(_primary_rays, static_argnames=("width", "height"))
+
+
+def primary_rays(camera: Camera, width: int, height: int, jitter=None):
+    """Primary rays: origin float32 (H, W, 3) (the eye everywhere) and unit direction float32
+    (H, W, 3) through the pixel centres, or through pixel + jitter for jitter float32 (H, W, 2)
+    in [0, 1) (x then y offset within the pixel). Jitted, one compile per (width, height)."""
+    return _primary_rays_jit()(camera, width=width, height=height, jitter=jitter)

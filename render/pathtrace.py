@@ -19,16 +19,17 @@ height, tile, scene shapes) compiles once (``render.traverse.compile_unsplit``) 
 seed, sample index, bounce count and :class:`Shading` reuses it; the primary pass (depth,
 normals, hits) is the same function without jitter and bounces.
 
-The frame's rays are dealt to every local device in blocks of ``render.traverse.DEAL`` rays,
-round robin (``shard_map``, the scene replicated). Each device runs its share in chunks of up to
-CHUNK_TILES tiles under ``lax.map``, so memory is bounded by the chunk (about 70 bytes a ray; the
-frame's ray arrays themselves are H·W·3 floats). Within a chunk, every segment (the primary one,
-then each bounce) gathers the paths still alive, in pixel order, and traces only them, in tiles
-of ``tile`` rays: after the primary segment most paths of a frame have ended in the sky, and
-tracing them parked would cost almost as much as the live ones (bunny 2048³, 1080p, 4 bounces,
-2 CPU devices: 1.29 s a frame before, 0.79 s after). A ray's random numbers are keyed by its
-pixel index and segment alone, so an image is bit for bit the same for any device count, tile
-and chunk.
+The frame's pixels are dealt to every local device in blocks of ``render.traverse.DEAL``,
+round robin (``shard_map``, the scene replicated); each device makes the primary rays of its own
+pixels (made for the whole frame outside, every device would compute all of them). Each device
+runs its share in chunks of up to CHUNK_TILES tiles under ``lax.map``, so memory is bounded by
+the chunk (about 70 bytes a ray; the frame's ray arrays themselves are H·W·3 floats). Within a
+chunk, the primary segment runs tile by tile in place, and each bounce gathers the paths still
+alive, in pixel order, and traces only them, in tiles of ``tile`` rays: after the primary
+segment most paths of a frame have ended in the sky, and tracing them parked would cost almost
+as much as the live ones (bunny 2048³, 1080p, 4 bounces, 2 CPU devices: 1.29 s a frame before,
+0.79 s after). A ray's random numbers (the pixel jitter included) are keyed by its pixel index
+and segment alone, so an image is bit for bit the same for any device count, tile and chunk.
 
 Bounce origins: the hit face lies on the integer plane voxel[k] + (n_k > 0) of the normal's axis
 k; the next ray starts exactly ε in front of it (ε = R·2⁻¹⁸, 32 float32 ulps at the grid's far
@@ -48,7 +49,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, PartitionSpec
 
-from render.camera import Camera, primary_rays
+from render._lanes import live_first
+from render.camera import Camera, pixel_rays
 from render.traverse import DEAL, compiled, devices_for_trace
 
 DEFAULT_BOUNCES = 4
@@ -115,15 +117,6 @@ class Hits(NamedTuple):
     normal: jax.Array
 
 
-class _Path(NamedTuple):
-    origin: jax.Array  # f32 (T, 3)
-    direction: jax.Array  # f32 (T, 3), unit
-    throughput: jax.Array  # f32 (T, 3)
-    radiance: jax.Array  # f32 (T, 3)
-    alive: jax.Array  # bool (T,)
-    first: tuple  # the primary hits: t f32 (T,), voxel i32 (T, 3), normal f32 (T, 3)
-
-
 class Shading(NamedTuple):
     """Light and material, float32 arrays (traced, so changing them never recompiles): albedo
     (3,); env (3,) environment radiance; background (3,) what primary misses see; sky (4,) =
@@ -160,68 +153,87 @@ def ray_uniforms(key: jax.Array, k: jax.Array, index: jax.Array) -> jax.Array:
     return jax.vmap(lambda i: jax.random.uniform(jax.random.fold_in(kk, i), (2,), jnp.float32))(index)
 
 
-def _alive_first(alive: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """(a permutation int32 (C,) listing the indices of the alive rays (bool (C,)) first, each
-    group in its order, the number alive int32 ()): a stable partition in O(C), no sort (one
-    ``associative_scan``, 2x faster than ``jnp.cumsum`` on XLA:CPU, and one scatter: 5 ms per
-    million rays)."""
-    a = alive.astype(jnp.int32)
-    alive_upto = jax.lax.associative_scan(jnp.add, a)  # inclusive
-    count = alive_upto[-1]
-    i = jnp.arange(a.shape[0], dtype=jnp.int32)
-    dest = jnp.where(alive, alive_upto - 1, count + i - alive_upto)
-    return jnp.zeros_like(a).at[dest].set(i, unique_indices=True), count
-
-
 def _trace_paths(intersect, scene, origin, direction, index, alive, key, bounces, sh: Shading, *, tile: int):
     """One path per ray of a chunk (origin, unit direction f32 (C, 3), pixel index i32 (C,),
     alive bool (C,), False for padding) with at most ``bounces`` (int32 ()) bounces: radiance
     float32 (C, 3) and the primary hits (t, voxel, normal).
 
-    Each segment traces only the chunk's live paths, gathered in their order into tiles of
-    ``tile`` rays (C is a multiple of it): paths that ended (most of a frame's, after the primary
-    segment) cost nothing, where a parked ray would still take a lane of the kernel for a step or
-    two (measured: a pass of 2M parked rays cost 0.125 s, about the time of the live rays'
-    bounce after a 1080p primary pass of the bunny, 11 % hits)."""
+    Segment 0 (the primary rays) traces the chunk's tiles of ``tile`` rays (C is a multiple of
+    it) in place, by slices: the kernel resolves the padding and the rays that miss the scene's
+    box without a lane. Each bounce traces only the paths still alive, gathered in their order
+    into tiles and scattered back: paths that ended (most of a frame's) cost nothing, where a
+    parked ray would still take a lane of the kernel for a step or two (measured: a pass of 2M
+    parked rays cost 0.125 s, about the time of the live rays' bounce after a 1080p primary
+    pass of the bunny, 11 % hits). The two ways of moving data are the branches of one ``cond``
+    around one kernel call, so the kernel is traced and compiled once. Every live path of
+    segment k carries the same throughput albedo^k (cosine sampling), one (3,) value rather than
+    a path's, and a bounce moves only what changes: XLA:CPU scatters are slow (a 1080p primary
+    pass through gather / scatter cost as much as its tracing)."""
     eps = surface_offset(sh.resolution)
     park_o = jnp.full((tile, 3), _PARK_ORIGIN, jnp.float32)
     park_d = jnp.full((tile, 3), -(3**-0.5), jnp.float32)
+    g = sh.sky[3]
 
-    def segment(k, s: _Path, index) -> _Path:  # one tile of paths
-        t, voxel, normal = intersect(scene, s.origin, s.direction)
-        hit = s.alive & (t >= 0)
-        escaped = s.alive & (t < 0)
-        g = sh.sky[3]
-        sky = (1 - g) + g * (1 + s.direction @ sh.sky[:3]) / 2  # exactly 1 for g = 0
+    def segment(k, weight, o, d, idx, live):  # one tile: light gathered, the next rays, hits
+        t, voxel, normal = intersect(scene, o, d)
+        hit = live & (t >= 0)
+        escaped = live & (t < 0)
+        up = d[:, 0] * sh.sky[0] + d[:, 1] * sh.sky[1] + d[:, 2] * sh.sky[2]  # no (T, 3) @ (3,): slow on CPU
+        sky = (1 - g) + g * (1 + up) / 2  # exactly 1 for g = 0
         light = jnp.where(k == 0, sh.background, sh.env * sky[:, None])  # primary misses may see a backdrop
-        radiance = s.radiance + jnp.where(escaped[:, None], s.throughput * light, 0)
-        first = tuple(jnp.where(k == 0, new, old) for new, old in zip((t, voxel, normal), s.first, strict=True))
+        gained = jnp.where(escaped[:, None], weight * light, 0)
 
         def scatter():
-            point = s.origin + jnp.maximum(t, 0)[:, None] * s.direction
-            u = ray_uniforms(key, k, index)
-            o = jnp.where(hit[:, None], bounce_origin(voxel, normal, point, eps), park_o)
-            return o, jnp.where(hit[:, None], cosine_sample(normal, u), park_d)
+            point = o + jnp.maximum(t, 0)[:, None] * d
+            u = ray_uniforms(key, k, idx)
+            o2 = jnp.where(hit[:, None], bounce_origin(voxel, normal, point, eps), park_o)
+            return o2, jnp.where(hit[:, None], cosine_sample(normal, u), park_d)
 
         # the last segment's rays are never traced: skip their sampling (all of it in a primary pass)
-        o, d = jax.lax.cond(k < bounces, scatter, lambda: (park_o, park_d))
-        return _Path(o, d, s.throughput * sh.albedo, radiance, hit, first)
-
-    def bounce(k, s: _Path) -> _Path:  # segment k of every live path, a tile at a time
-        order, count = _alive_first(s.alive)
-
-        def step(j, s: _Path) -> _Path:
-            ids = jax.lax.dynamic_slice(order, (j * tile,), (tile,))
-            new = segment(k, jax.tree_util.tree_map(lambda x: x[ids], s), index[ids])
-            return jax.tree_util.tree_map(lambda x, y: x.at[ids].set(y, unique_indices=True), s, new)
-
-        return jax.lax.fori_loop(0, (count + tile - 1) // tile, step, s)
+        o2, d2 = jax.lax.cond(k < bounces, scatter, lambda: (park_o, park_d))
+        return gained, o2, d2, hit, (t, voxel, normal)
 
     n = origin.shape[0]
-    first = (jnp.full((n,), -1, jnp.float32), jnp.full((n, 3), -1, jnp.int32), jnp.zeros((n, 3), jnp.float32))
-    start = _Path(origin, direction, jnp.ones_like(origin), jnp.zeros_like(origin), alive, first)
-    end = jax.lax.fori_loop(0, bounces + 1, bounce, start)
-    return end.radiance, end.first
+    ones = jnp.ones(3, jnp.float32)
+
+    def step(k, weight, order, j, carry):  # tile j of segment k
+        paths, first = carry
+        at = j * tile
+        ids = jax.lax.dynamic_slice(order, (at,), (tile,))
+        # segment 0 reads and writes its tile in place (order is the identity); the bounces
+        # gather their live paths and scatter the results back (past count: ended paths)
+        radiance, o, d, live, idx = jax.lax.cond(
+            k == 0,
+            lambda: tuple(jax.lax.dynamic_slice_in_dim(x, at, tile) for x in paths + (index,)),
+            lambda: tuple(x[ids] for x in paths + (index,)),
+        )
+        gained, o2, d2, hit, hits = segment(k, weight, o, d, idx, live)
+        new = (radiance + gained, o2, d2, hit)
+
+        def in_place():
+            pairs = zip(paths + first, new + hits, strict=True)
+            return tuple(jax.lax.dynamic_update_slice_in_dim(x, y, at, 0) for x, y in pairs)
+
+        def scattered():
+            return tuple(x.at[ids].set(y, unique_indices=True) for x, y in zip(paths, new, strict=True)) + first
+
+        out = jax.lax.cond(k == 0, in_place, scattered)
+        return out[:4], out[4:]
+
+    def bounce(k, carry):  # segment k of every live path, a tile at a time
+        paths, first, weight = carry
+        weight = jnp.where(k == 0, ones, weight * sh.albedo)  # albedo^k: the old per-path product
+        order, count = jax.lax.cond(
+            k == 0, lambda: (jnp.arange(n, dtype=jnp.int32), jnp.int32(n)), lambda: live_first(paths[3])
+        )
+        paths, first = jax.lax.fori_loop(0, (count + tile - 1) // tile, partial(step, k, weight, order), (paths, first))
+        return paths, first, weight
+
+    zeros3 = jnp.zeros((n, 3), jnp.float32)
+    paths = (zeros3, origin, direction, alive)  # radiance, next origin, direction, alive
+    first = (jnp.full((n,), -1, jnp.float32), jnp.full((n, 3), -1, jnp.int32), zeros3)
+    paths, first, _ = jax.lax.fori_loop(0, bounces + 1, bounce, (paths, first, ones))
+    return paths[0], first
 
 
 def _camera_arg(camera: Camera) -> Camera:
@@ -233,52 +245,52 @@ TRACE_COUNT = {"frame": 0}
 
 
 def _frame(intersect, scene, camera, key, jitter, bounces, sh: Shading, *, width, height, tile, devices):
-    """(radiance float32 (H, W, 3), Hits) of one sample; jitter float32 () > 0: random offsets
-    within the pixels, else pixel centres; bounces int32 ().
+    """(radiance float32 (H, W, 3), Hits) of one sample; key int32 (2,) (:func:`sample_key`);
+    jitter float32 () > 0: random offsets within the pixels, else pixel centres; bounces int32 ().
 
     The H·W rays (padded to tiles x devices) are dealt to ``devices`` devices in blocks of DEAL
     rays, round robin, as ``render.traverse.trace`` does, so that every device gets a similar mix
     of sky and surface; each runs ``lax.map`` over chunks of up to CHUNK_TILES tiles of its share
     (the scene is replicated), a chunk's paths segment by segment (:func:`_trace_paths`)."""
     TRACE_COUNT["frame"] += 1
+    key = jax.random.fold_in(jax.random.key(key[0]), key[1])
     kj, kp = jax.random.split(key)
-    offsets = jax.lax.cond(  # no random numbers for the pixel-centre pass
-        jitter > 0,
-        lambda: jax.random.uniform(kj, (height, width, 2), jnp.float32),
-        lambda: jnp.full((height, width, 2), 0.5, jnp.float32),
-    )
-    origin, direction = primary_rays(camera, width, height, offsets)
     n = width * height
     tiles = -(-n // (tile * devices))  # per device
     chunks = -(-tiles // CHUNK_TILES)
     total = tile * devices * chunks * -(-tiles // chunks)
     deal = min(DEAL, tile)
+    # block b of deal pixels goes to device b % devices; indices >= n are padding, never traced
+    index = jnp.arange(total, dtype=jnp.int32).reshape(-1, devices, deal)
 
-    def dealt(x):  # (n, ...) -> (blocks, devices, deal, ...): block b goes to device b % devices
-        x = jnp.pad(x, [(0, total - x.shape[0])] + [(0, 0)] * (x.ndim - 1))
-        return x.reshape(-1, devices, deal, *x.shape[1:])
-
-    index = jnp.arange(total, dtype=jnp.int32).reshape(-1, devices, deal)  # >= n: padding, never traced
-
-    def share(scene, o, d, index, key, bounces, sh):  # this device's blocks, (blocks, 1, deal, ...)
-        parts = tuple(x.reshape(chunks, -1, *x.shape[3:]) for x in (o, d, index, index < n))
+    def share(scene, camera, index, key, jitter, bounces, sh):  # this device's blocks, (blocks, 1, deal)
+        flat = index.reshape(-1)
+        # this device's rays only (computed outside, every device would build the whole frame's)
+        offsets = jax.lax.cond(  # random offsets keyed by pixel (device-independent), or centres
+            jitter > 0, lambda: ray_uniforms(kj, 0, flat), lambda: jnp.full((flat.shape[0], 2), 0.5, jnp.float32)
+        )
+        o, d = pixel_rays(camera, width, height, flat // width, flat % width, offsets[:, 0], offsets[:, 1])
+        live = flat < n
+        d = jnp.where(live[:, None], d, 0.0)  # padding: a zero direction misses at once
+        parts = tuple(x.reshape(chunks, -1, *x.shape[1:]) for x in (o, d, flat, live))
         out = jax.lax.map(lambda a: _trace_paths(intersect, scene, *a, key, bounces, sh, tile=tile), parts)
-        return jax.tree_util.tree_map(lambda x: x.reshape(*index.shape, *x.shape[2:]), out)
+        out = jax.tree_util.tree_map(lambda x: x.reshape(-1, *x.shape[2:]), out)
+        return jax.tree_util.tree_map(lambda x: x.reshape(*index.shape, *x.shape[1:]), (o, d, out))
 
     mesh = Mesh(np.array(jax.local_devices()[:devices]), ("d",))
     spread, rep = PartitionSpec(None, "d"), PartitionSpec()
-    radiance, (t, voxel, normal) = jax.shard_map(
+    origin, direction, (radiance, (t, voxel, normal)) = jax.shard_map(
         share,
         mesh=mesh,
-        in_specs=(rep, spread, spread, spread, rep, rep, rep),
+        in_specs=(rep, rep, spread, rep, rep, rep, rep),
         out_specs=spread,
         check_vma=False,  # the kernel's loop carry starts replicated (zeros) and becomes per-device
-    )(scene, dealt(origin.reshape(n, 3)), dealt(direction.reshape(n, 3)), index, kp, bounces, sh)
+    )(scene, camera, index, kp, jitter, bounces, sh)
 
     def crop(x, *shape):
         return x.reshape(-1, *shape)[:n].reshape(height, width, *shape)
 
-    return crop(radiance, 3), Hits(origin, direction, crop(t), crop(voxel, 3), crop(normal, 3))
+    return crop(radiance, 3), Hits(crop(origin, 3), crop(direction, 3), crop(t), crop(voxel, 3), crop(normal, 3))
 
 
 def _executable(intersect, args: tuple, width: int, height: int, tile: int):
@@ -296,14 +308,14 @@ def _executable(intersect, args: tuple, width: int, height: int, tile: int):
 
 
 def _frame_args(scene, camera, key, jitter: bool, bounces: int, sh: Shading) -> tuple:
-    return (scene, _camera_arg(camera), key, np.float32(jitter), np.int32(bounces), sh)
+    return (scene, _camera_arg(camera), np.asarray(key, np.int32), np.float32(jitter), np.int32(bounces), sh)
 
 
 def sample_frame(
     intersect,
     scene,
     camera: Camera,
-    key: jax.Array,
+    key: np.ndarray,
     width: int,
     height: int,
     bounces: int = DEFAULT_BOUNCES,
@@ -313,7 +325,7 @@ def sample_frame(
 ) -> jax.Array:
     """One path-traced sample of every pixel: linear radiance float32 (H, W, 3).
 
-    key: a jax.random key (one per sample, :func:`sample_key`); shading: light and material,
+    key: one per sample, :func:`sample_key` (seed, index); shading: light and material,
     ``shading(resolution=R)`` for the paper's setup on a grid [0, R]³. Compiled once per
     (intersect, width, height, tile), scene shapes and device count: cameras, keys, bounces and
     shading are array arguments.
@@ -334,9 +346,11 @@ def primary_hits(intersect, scene, camera: Camera, width: int, height: int, tile
     return _executable(intersect, args, width, height, tile)[0](*args)[1]
 
 
-def sample_key(seed: int, index: int) -> jax.Array:
-    """The key of sample ``index`` of a progressive render with ``seed``."""
-    return jax.random.fold_in(jax.random.key(seed), index)
+def sample_key(seed: int, index: int) -> np.ndarray:
+    """The key of sample ``index`` of a progressive render with ``seed``: (seed, index) int32 (2,),
+    from which the frame derives ``jax.random.fold_in(jax.random.key(seed), index)``. Kept on
+    the host, so that no small key-making kernel is compiled (and loaded) for a render."""
+    return np.array([seed, index], np.int32)
 
 
 class FrameRenderer:
@@ -364,7 +378,7 @@ class FrameRenderer:
         self.compile_time_s: float | None = None
         self._compiled = None
 
-    def _args(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int) -> tuple:
+    def _args(self, camera: Camera, key: np.ndarray, jitter: bool, bounces: int) -> tuple:
         return _frame_args(self.scene, camera, key, jitter, bounces, self.shading)
 
     def _executable(self, args: tuple):
@@ -372,7 +386,7 @@ class FrameRenderer:
             self._compiled, self.compile_time_s = _executable(self.intersect, args, self.width, self.height, self.tile)
         return self._compiled
 
-    def _run(self, camera: Camera, key: jax.Array, jitter: bool, bounces: int):
+    def _run(self, camera: Camera, key: np.ndarray, jitter: bool, bounces: int):
         args = self._args(camera, key, jitter, bounces)
         return self._executable(args)(*args)
 
@@ -381,7 +395,7 @@ class FrameRenderer:
         self._executable(self._args(camera, sample_key(0, 0), True, self.bounces))
         return self.compile_time_s
 
-    def sample(self, camera: Camera, key: jax.Array) -> jax.Array:
+    def sample(self, camera: Camera, key: np.ndarray) -> jax.Array:
         """Linear radiance float32 (H, W, 3) of one sample (see :func:`sample_frame`)."""
         return self._run(camera, key, True, self.bounces)[0]
 
@@ -393,13 +407,13 @@ class FrameRenderer:
         """Progressive render: the mean of ``spp`` samples, linear float32 (H, W, 3), and the
         running seconds of each sample frame. ``progress`` wraps the range of sample indices."""
         self.compile(camera)
-        accum = jnp.zeros((self.height, self.width, 3), jnp.float32)
+        accum = np.zeros((self.height, self.width, 3), np.float32)  # on the host: no small kernels to compile
         seconds = []
         for i in range(spp) if progress is None else progress(range(spp)):
             t0 = time.perf_counter()
-            accum = (accum + self.sample(camera, sample_key(seed, i))).block_until_ready()
+            accum += np.asarray(self.sample(camera, sample_key(seed, i)))
             seconds.append(time.perf_counter() - t0)
-        return np.asarray(accum / spp), seconds
+        return accum / np.float32(spp), seconds
 
 
 def to_srgb(linear: np.ndarray) -> np.ndarray:

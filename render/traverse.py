@@ -23,6 +23,14 @@ to back, also when the ray passes exactly through an edge or corner (both axes s
 there: the ray enters neither side cell). The oracle :mod:`render.dda` steps a DDA with the same
 times and the same rule.
 
+Clipping to the occupied box: a Scene carries a box [lo, hi) around its occupied voxels
+(:mod:`render.bounds`). Each ray's entry and exit times through it come from the same float32
+integer-plane times; a ray that misses it (``max(t_min, entry) >= exit``) is resolved before the
+loop and never takes a lane, and one that enters it starts at ``t_min = max(t_min, entry)``. A
+voxel inside the box has its interval inside the box's (monotone times), so its crossing test
+``max(t_min, near) < far`` gives the same answer either way, and so does every node's above it:
+the hits stay exactly those of the DDA.
+
 Ray conventions: ``direction`` is first scaled by a power of two (exact) so that its largest
 component lies in [1, 2); components below 2^-40 of it count as zero (axis-parallel). On an
 axis with zero direction the ray lies in cell ``floor(o)`` (a ray in a face plane belongs to the
@@ -58,6 +66,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from render import _lanes, _nodes
+from render.bounds import occupied_bounds
+from render.devices import configure_cpu  # noqa: F401  (public here since before render.devices)
 from tsvdag.encoding import Encoded
 
 _F32 = jnp.float32
@@ -81,7 +91,8 @@ class Scene:
     ray_tid int32
     (G·8,) (``inverse[a] ∘ mirror s``); bitperm uint8 (G·256,) ((256,) for 8!); linear int32
     (48,) the linear part of each cube transform (world axis i takes ``±t[c & 3]``, minus where
-    ``c & 4``, with c = bits 3i..3i+2); root_tid int32 ().
+    ``c & 4``, with c = bits 3i..3i+2); root_tid int32 (); bounds int32 (2, 3), a box [lo, hi)
+    holding every occupied voxel (:func:`render.bounds.occupied_bounds`; all zeros: empty).
     Layout and padding in :mod:`render._nodes`. Static: resolution R, top = log2 R, config (one
     of ``tsvdag.encoding.CONFIGS``), symmetry, axis, perm8, translation_level (0: none)."""
 
@@ -96,6 +107,7 @@ class Scene:
     bitperm: jax.Array
     linear: jax.Array
     root_tid: jax.Array
+    bounds: jax.Array
     resolution: int = dataclasses.field(metadata=dict(static=True), default=4)
     top: int = dataclasses.field(metadata=dict(static=True), default=2)
     config: str = dataclasses.field(metadata=dict(static=True), default="base")
@@ -111,12 +123,17 @@ jax.tree_util.register_dataclass(
 )
 
 
-def prepare(enc: Encoded) -> Scene:
-    """Lay out ``enc`` for the kernel (host work once per scene)."""
-    arrays = {k: jnp.asarray(v) for k, v in _nodes.device_tables(enc).items()}
+def prepare(enc: Encoded, bounds=None) -> Scene:
+    """Lay out ``enc`` for the kernel (host work once per scene). ``bounds``: int (2, 3), a box
+    [lo, hi) known to hold every occupied voxel (default: :func:`render.bounds.occupied_bounds`,
+    tens of milliseconds); rays are clipped to it, so a box that misses a voxel loses its hits."""
+    # device_put, not jnp.asarray: that compiles a small staging function per array shape
+    arrays = {k: jax.device_put(v) for k, v in _nodes.device_tables(enc).items()}
+    box = occupied_bounds(enc) if bounds is None else np.asarray(bounds).reshape(2, 3)
     return Scene(
         **arrays,
-        root_tid=jnp.asarray(enc.root_tid, _I32),
+        root_tid=jax.device_put(np.int32(enc.root_tid)),
+        bounds=jax.device_put(np.asarray(box, np.int32)),
         resolution=int(enc.resolution),
         top=int(enc.resolution).bit_length() - 1,
         config=enc.config,
@@ -176,10 +193,28 @@ def prepare_ray(origin, direction, resolution: int) -> Ray:
     return Ray(tuple(o), tuple(inv), tuple(neg), smask, length, dominant, valid)
 
 
-def _prepare_all(resolution: int, origin, direction, t_start):
-    """prepare_ray for (N, 3) rays: (Ray of (N, ...) arrays, the 7 lane rows float32 (N,))."""
-    ray = jax.vmap(prepare_ray, in_axes=(0, 0, None))(origin, direction, resolution)
-    t_min = jnp.where(ray.valid, jnp.maximum(t_start / ray.length, 0.0), jnp.inf)
+def box_window(ray: Ray, bounds):
+    """(entry, exit) float32 of one prepared ray through the box [lo, hi) (bounds int32 (2, 3)):
+    the crossing rule of the kernel with the box's integer planes, so that a voxel inside the
+    box is crossed after ``t_min`` iff it is crossed after ``max(t_min, entry)`` (t is monotone
+    in the plane); the box is crossed iff ``max(t_min, entry) < exit``."""
+    lo, hi = bounds[0].astype(_F32), bounds[1].astype(_F32)
+    t_lo = [(lo[a] - ray.o[a]) * ray.inv[a] for a in range(3)]
+    t_hi = [(hi[a] - ray.o[a]) * ray.inv[a] for a in range(3)]
+    near = [jnp.where(ray.neg[a], t_hi[a], t_lo[a]) for a in range(3)]
+    far = [jnp.where(ray.neg[a], t_lo[a], t_hi[a]) for a in range(3)]
+    return jnp.maximum(jnp.maximum(near[0], near[1]), near[2]), jnp.minimum(jnp.minimum(far[0], far[1]), far[2])
+
+
+def _prepare_all(scene: Scene, origin, direction, t_start):
+    """prepare_ray for (N, 3) rays: (Ray of (N, ...) arrays, the 7 lane rows float32 (N,)). A ray
+    that misses the occupied box gets t_min = +inf (it can hit nothing); one that enters it
+    starts at the box (t_min = max(t_min, entry)), which changes no hit: see box_window."""
+    ray = jax.vmap(prepare_ray, in_axes=(0, 0, None))(origin, direction, scene.resolution)
+    t_min = jnp.maximum(t_start / ray.length, 0.0)
+    entry, exit_ = jax.vmap(box_window, in_axes=(0, None))(ray, scene.bounds)
+    t_min = jnp.maximum(t_min, entry)
+    t_min = jnp.where(ray.valid & (t_min < exit_), t_min, jnp.inf)
     return ray, (*ray.o, *ray.inv, t_min)
 
 
@@ -189,12 +224,14 @@ def intersect(scene: Scene, origin: jax.Array, direction: jax.Array, t_start: ja
     origin, direction: float32 (N, 3) in grid coordinates (the grid spans [0, R]³); t_start:
     optional float32 (N,): a distance before which the ray is known to hit nothing (default 0).
     Returns t float32 (N,) (-1 on a miss), voxel int32 (N, 3) (-1 on a miss), normal float32
-    (N, 3) (0 on a miss); conventions in the module docstring."""
+    (N, 3) (0 on a miss); conventions in the module docstring. Rays that miss the scene's
+    occupied box are resolved here and never take a lane of the loop."""
     n = origin.shape[0]
     if t_start is None:
         t_start = jnp.zeros(n, _F32)
-    ray, rows = _prepare_all(scene.resolution, origin, direction, t_start)
-    voxel, _ = _lanes.persistent(scene, rows, min(LANES, n))
+    ray, rows = _prepare_all(scene, origin, direction, t_start)
+    queue, count = _lanes.live_first(rows[6] < jnp.inf)
+    voxel, _ = _lanes.persistent(scene, rows, min(LANES, n), queue, count)
     t, normal = jax.vmap(hit_time_normal)(ray, voxel)
     return t, voxel, normal
 
@@ -293,21 +330,6 @@ def _compiled_trace(scene: Scene, total: int, n_dev: int):
     exe, new = compiled(lambda: _trace_fn(n_dev), (scene, spec, spec), ("trace", n_dev))
     _TRACE_COUNT["trace"] += new
     return exe
-
-
-def configure_cpu(devices: int | None = None) -> bool:
-    """Ask JAX for ``devices`` CPU devices (default: the CPUs this process may use), so that
-    ``trace`` runs one persistent loop per core. Call it before the process's first JAX
-    computation (a CLI or script entry point, like XLA_FLAGS=--xla_force_host_platform_device_count);
-    once the backend exists it changes nothing and returns False."""
-    from jax._src import xla_bridge
-
-    if xla_bridge.backends_are_initialized():
-        return False
-    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-        jax.config.update("jax_num_cpu_devices", int(devices or (len(cpus) if cpus else os.cpu_count() or 1)))
-    return True
 
 
 def devices_for_trace() -> int:

@@ -26,9 +26,6 @@ from tsvdag.stats import format_table
 
 REPO = Path(__file__).resolve().parents[1]
 
-# Render's options owned by tsvdag/cli_render.py that have no help yet (reported, not edited here).
-RENDER_WITHOUT_HELP = {"--width", "--height", "--seed"}
-
 
 def _subcommands() -> dict[str, argparse.ArgumentParser]:
     sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
@@ -74,10 +71,6 @@ def _run_on_terminal(argv: list[str]) -> tuple[int, str]:
 @pytest.mark.parametrize("command", sorted(_subcommands()))
 def test_every_option_has_help(command):
     missing = _without_help(_subcommands()[command])
-    if command == "render":
-        assert missing <= RENDER_WITHOUT_HELP, missing  # the known gaps only, none new
-        if missing:
-            pytest.xfail(f"tsvdag/cli_render.py: {', '.join(sorted(missing))} have no help")
     assert not missing, f"tsvdag {command}: options without help: {sorted(missing)}"
 
 

@@ -146,3 +146,67 @@ def test_console_render_uses_every_core(scene_files, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     assert json.loads(stats.read_text())["device"].endswith(f" x{cores}")
+
+
+def test_default_view_frames_the_occupied_voxels(tmp_path):
+    """Without --camera the view frames the box around the occupied voxels (reported in the
+    stats), nearer than the grid's framing; a partial --camera keeps that view's other keys."""
+    from render.camera import default_camera
+
+    grid = np.zeros((32, 32, 32), bool)
+    grid[4:9, 20:30, 11:14] = True
+    path = tmp_path / "small.tsvdag"
+    write_tsvdag(path, encode(build_dag(Bricks.from_dense(grid), "SA"), "tables+huffman"), method="SA", group_order=48)
+    stats = tmp_path / "s.json"
+    argv = ["render", str(path), *SIZE, "--spp", "1", "--out", str(tmp_path / "a.png"), "--quiet"]
+    assert main([*argv, "--stats", str(stats)]) == 0
+    got = json.loads(stats.read_text())
+    assert got["occupied_bounds"] == [[4, 20, 11], [9, 30, 14]]
+    framed = default_camera(32, got["occupied_bounds"], aspect=24 / 16)
+    np.testing.assert_allclose(got["camera"]["eye"], framed.eye, rtol=1e-6)
+    assert got["hit_fraction"] > 0.1  # the box fills the picture (the grid's view: 1 %)
+    assert np.linalg.norm(framed.eye - framed.target) < 0.5 * np.linalg.norm(default_camera(32).eye - 16)
+    assert main([*argv, "--stats", str(stats), "--camera", "fov=30"]) == 0
+    cam = json.loads(stats.read_text())["camera"]
+    assert cam["fov"] == 30 and np.allclose(cam["eye"], framed.eye) and np.allclose(cam["target"], framed.target)
+
+
+# Runs ``tsvdag render`` in a fresh process, as the console script does (``console`` here, or
+# ``main`` for the in-process entry), and reports whether JAX was imported on the way.
+_WITHOUT_JAX = """
+import sys, time
+t0 = time.perf_counter()
+from tsvdag import cli
+sys.argv = ["tsvdag", *sys.argv[1:]]
+code = cli.console() if {entry!r} == "console" else cli.main(sys.argv[1:])
+print("RESULT", code, "jax" in sys.modules, round(time.perf_counter() - t0, 2))
+"""
+
+
+@pytest.mark.parametrize("entry", ["console", "main"])
+def test_bad_input_fails_before_jax_is_imported(scene_files, tmp_path, entry):
+    """A truncated or corrupt file, or a bad --camera, is one ``error:`` line and exit 2 without
+    importing JAX (numpy alone: well under the seconds JAX and the kernel take)."""
+    import subprocess
+    import sys
+
+    _, files = scene_files
+    data = files["tables+huffman"].read_bytes()
+    truncated, corrupt = tmp_path / "truncated.tsvdag", tmp_path / "corrupt.tsvdag"
+    truncated.write_bytes(data[: len(data) // 2])
+    corrupt.write_bytes(data[:64] + bytes(b ^ 0xFF for b in data[64:]))
+    out = ["--out", str(tmp_path / "x.png")]
+    cases = [
+        ([str(truncated), *out], "truncated"),
+        ([str(corrupt), *out], "corrupt"),
+        ([str(tmp_path / "missing.tsvdag"), *out], "missing"),
+        ([str(files["base"]), *out, "--camera", "eye=8,8,8,target=8,8,8"], "coincide"),
+    ]
+    script = _WITHOUT_JAX.format(entry=entry)
+    for argv, what in cases:
+        r = subprocess.run([sys.executable, "-c", script, "render", *argv], capture_output=True, text=True)
+        err = r.stderr.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: "), (what, r.stderr[-2000:])
+        result = next(line for line in r.stdout.splitlines() if line.startswith("RESULT")).split()
+        assert result[1:3] == ["2", "False"], (what, result, err)
+        assert float(result[3]) < 5, (what, result)  # generous: the machine may be busy

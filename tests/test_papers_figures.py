@@ -46,7 +46,6 @@ def _run(script: str, *argv: str) -> None:
     subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=600)
 
 
-@pytest.mark.slow
 def test_fig10_writes_frame_times_and_plot(tmp_path):
     _run("fig10.py", "gyroid", *TINY, "--repeats", "1", "--formats", "SVDAG32", "S+A t+h", "--out", str(tmp_path))
     data = json.loads((tmp_path / "fig10.json").read_text())
@@ -57,7 +56,6 @@ def test_fig10_writes_frame_times_and_plot(tmp_path):
     assert (tmp_path / "fig10.png").stat().st_size > 0 and "S+A t+h" in (tmp_path / "fig10.md").read_text()
 
 
-@pytest.mark.slow
 def test_render_meshes_writes_png_and_json(tmp_path):
     from matplotlib.image import imread
 

@@ -85,6 +85,34 @@ def test_default_camera_frames_the_grid_from_outside():
         assert u[1] > 0.5  # y is up on screen
 
 
+def _screen(cam, points):
+    """Points float64 (k, 3) on screen: (|x| / depth, |y| / depth, depth) in camera axes."""
+    f, r, u = (np.asarray(v, np.float64) for v in camera_basis(cam))
+    rel = np.asarray(points, np.float64) - cam.eye
+    depth = rel @ f
+    return np.abs(rel @ r) / depth, np.abs(rel @ u) / depth, depth
+
+
+def test_default_camera_frames_the_occupied_box_tighter_than_the_grid():
+    """For any aspect, every corner of the box is in the picture (in front, inside both fields
+    of view); the box touches the picture's edge (up to the margin) and fills more of it than
+    from the grid's framing; empty bounds fall back to the grid."""
+    lo, hi = np.array([100, 0, 300]), np.array([400, 1024, 500])
+    corners = np.array([[(lo, hi)[k >> a & 1][a] for a in range(3)] for k in range(8)])
+    half = np.tan(np.radians(DEFAULT_FOV) / 2)
+    for aspect in (16 / 9, 1.0, 0.5):
+        cam = default_camera(1024, (lo, hi), aspect)
+        x, y, depth = _screen(cam, corners)
+        assert np.all(depth > 0) and np.all(x <= half * aspect * (1 + 1e-6)) and np.all(y <= half * (1 + 1e-6))
+        fill = max(x.max() / (half * aspect), y.max() / half)
+        assert fill == pytest.approx(1 / 1.05, rel=1e-4)  # as near as the margin allows
+        gx, gy, _ = _screen(default_camera(1024, aspect=aspect), corners)
+        assert fill > 1.2 * max(gx.max() / (half * aspect), gy.max() / half)
+    np.testing.assert_array_equal(default_camera(64, np.zeros((2, 3))).eye, default_camera(64).eye)
+    one = default_camera(64, ([5, 6, 7], [6, 7, 8]))  # a single voxel
+    assert np.all(_screen(one, [[5, 6, 7], [6, 7, 8]])[2] > 0)
+
+
 def test_parse_camera_values_order_and_defaults():
     cam = parse_camera("eye=1,2,3,target=4,5,6.5,fov=35", 64)
     np.testing.assert_array_equal(cam.eye, [1, 2, 3])
@@ -96,6 +124,9 @@ def test_parse_camera_values_order_and_defaults():
     zoom = parse_camera("fov=20", 64)
     np.testing.assert_array_equal(zoom.eye, default_camera(64).eye)
     assert float(zoom.fov) == 20
+    box = ([3, 4, 5], [20, 9, 30])  # keys left out keep the view framing the given box
+    framed = parse_camera("fov=20", 64, box, 16 / 9)
+    np.testing.assert_array_equal(framed.eye, default_camera(64, box, 16 / 9).eye)
 
 
 @pytest.mark.parametrize(
@@ -387,6 +418,7 @@ def _device_check_images() -> dict:
     return out
 
 
+@pytest.mark.slow  # a subprocess with two CPU devices compiles the frame again
 def test_frames_on_two_devices_are_bit_identical():
     """The frame is dealt over every CPU device (here 2, in a fresh process); random numbers are
     keyed per pixel, so the images equal those of this (one-device) process bit for bit."""

@@ -125,7 +125,12 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("scene,res,formats", CASES, ids=[f"{c[0]}{c[1]}" for c in CASES])
+@pytest.mark.parametrize(
+    "scene,res,formats",
+    # every format at 64³ in the quick suite; the spread at 128³ and 256³ with -m slow
+    [pytest.param(*c, marks=pytest.mark.slow) if c[1] > 64 else c for c in CASES],
+    ids=[f"{c[0]}{c[1]}" for c in CASES],
+)
 def test_every_format_matches_the_dda(scene, res, formats):
     if scene == "random":
         grid = _random_grid(res, 1)
@@ -257,3 +262,161 @@ def test_trace_on_two_devices_matches_the_dda():
     env.pop("XLA_FLAGS", None)
     r = subprocess.run([sys.executable, "-c", _TWO_DEVICES], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr[-3000:]
+
+
+# ---------------------------------------------------------------- the occupied box and ray clipping
+
+
+def _exact_box(grid: np.ndarray) -> np.ndarray:
+    v = np.argwhere(grid)
+    return np.zeros((2, 3), np.int64) if v.size == 0 else np.stack([v.min(axis=0), v.max(axis=0) + 1])
+
+
+def _box_grid(res: int = 64, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Sparse voxels filling the box [9, 40) x [17, 30) x [5, 51) (a voxel on each of its faces)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([9, 17, 5]), np.array([40, 30, 51])
+    grid = np.zeros((res,) * 3, bool)
+    v = rng.integers(lo, hi, (400, 3))
+    grid[v[:, 0], v[:, 1], v[:, 2]] = True
+    grid[lo[0] : hi[0], lo[1], lo[2] : lo[2] + 6] = True  # a flat patch on the lower y face
+    for a in range(3):
+        for side in (lo[a], hi[a] - 1):
+            p = (lo + hi) // 2
+            p[a] = side
+            grid[tuple(p)] = True
+    return grid, np.stack([lo, hi])
+
+
+def test_occupied_bounds_are_exact_and_conservative_under_any_budget():
+    from render.bounds import occupied_bounds
+
+    one = np.zeros((16,) * 3, bool)
+    one[3, 15, 0] = True
+    grids = {
+        "box": _box_grid()[0],
+        "shifted": _shifted_copies_grid(64, 11),
+        "random": _random_grid(64, 2),
+        "empty": np.zeros((16,) * 3, bool),
+        "one": one,
+        "full4": np.ones((4,) * 3, bool),
+    }
+    formats = [("svdag", "svdag32"), ("SA", "tables+huffman"), ("S", "ssvdag"), ("SA+T", "base"), ("SA+T", "tables")]
+    for name, grid in grids.items():
+        want = _exact_box(grid)
+        bricks = Bricks.from_dense(grid)
+        for method, config in formats if grid.shape[0] >= 16 else formats[:3]:
+            enc = encode(build_dag(bricks, method), config)
+            label = f"{name} {method} {config}"
+            assert occupied_bounds(enc).dtype == np.int64
+            np.testing.assert_array_equal(occupied_bounds(enc), want, err_msg=label)
+            for budget in (1, 8, 100):  # the walk stops early: a box of cells around the voxels
+                got = occupied_bounds(enc, budget)
+                if grid.any():
+                    assert np.all(got[0] <= want[0]) and np.all(got[1] >= want[1]), (label, budget, got)
+                    assert np.all(got[0] >= 0) and np.all(got[1] <= grid.shape[0]), (label, budget, got)
+                else:
+                    assert not got.any(), label
+    enc = encode(build_dag(Bricks.from_dense(grids["box"]), "all"), "tables+huffman")  # 8! permutations
+    np.testing.assert_array_equal(occupied_bounds(enc), _exact_box(grids["box"]))
+
+
+def _grazing_rays(box: np.ndarray, res: int, n: int, seed: int, grid: np.ndarray):
+    """float32 (n, 3) origins and directions that test the box clip: rays lying in the box's
+    face planes, through its edges and corners, just outside its faces and nearly parallel,
+    axis-parallel along and into it, from inside it and from inside its occupied voxels."""
+    rng = np.random.default_rng(seed)
+    lo, hi = box.astype(float)
+    k = n // 6
+    parts = []
+    # 1. in a face plane of the box (zero direction on that axis), origins on and off the box
+    o = rng.uniform(lo - 4, hi + 4, (k, 3))
+    d = rng.standard_normal((k, 3))
+    a = rng.integers(0, 3, k)
+    o[np.arange(k), a] = np.where(rng.random(k) < 0.5, lo[a], hi[a])
+    d[np.arange(k), a] = 0
+    parts.append((o, d))
+    # 2. through the box's corners and edges: integer origins aimed at integer box points
+    corner = np.where(rng.random((k, 3)) < 0.5, lo, hi)
+    edge = rng.integers(0, 3, k)
+    corner[np.arange(k), edge] = rng.integers(lo[edge], hi[edge] + 1)
+    o = np.round(rng.uniform(-8, res + 8, (k, 3)))
+    parts.append((o, corner - o))
+    # 3. just outside a face, nearly parallel to it
+    o = rng.uniform(lo, hi, (k, 3))
+    a = rng.integers(0, 3, k)
+    side = rng.random(k) < 0.5
+    o[np.arange(k), a] = np.where(side, lo[a], hi[a]) + np.where(side, -1, 1) * rng.choice([0.0, 1e-3, 1e-6], k)
+    d = rng.standard_normal((k, 3))
+    d[np.arange(k), a] = rng.choice([0.0, 1e-5, -1e-5, 1e-3], k)
+    parts.append((o, d))
+    # 4. axis-parallel: along the box's faces and edges, and from outside into it
+    d = np.zeros((k, 3))
+    a = rng.integers(0, 3, k)
+    d[np.arange(k), a] = rng.choice([-1.0, 1.0, 0.5], k)
+    on_face = np.where(rng.random((k, 3)) < 0.5, lo, hi)
+    o = np.where(rng.random((k, 3)) < 0.5, on_face, rng.uniform(lo - 2, hi + 2, (k, 3)))
+    o[np.arange(k), a] = rng.uniform(-4, res + 4, k)
+    parts.append((o, d))
+    # 5. from inside the box, and 6. from inside its occupied voxels, in every direction
+    parts.append((rng.uniform(lo, hi, (k, 3)), rng.standard_normal((k, 3))))
+    m = n - 5 * k
+    vox = np.argwhere(grid)[rng.integers(0, grid.sum(), m)]
+    parts.append((vox + rng.uniform(0.05, 0.95, (m, 3)), rng.standard_normal((m, 3))))
+    origin = np.concatenate([p[0] for p in parts]).astype(np.float32)
+    direction = np.concatenate([p[1] for p in parts]).astype(np.float32)
+    return origin, direction
+
+
+def test_clipping_to_the_occupied_box_changes_no_hit():
+    """The kernel clips rays to the scene's occupied box; with the whole grid as the box instead
+    (no clip), and against the DDA, every hit is the same: voxel, normal and t exactly."""
+    grid, box = _box_grid()
+    res = grid.shape[0]
+    origin, direction = _grazing_rays(box, res, TILE, seed=8, grid=grid)
+    rays = _rays(res, TILE, seed=9)
+    origin, direction = np.concatenate([origin, rays[0]]), np.concatenate([direction, rays[1]])
+    t_ref, v_ref, n_ref = dda(grid, origin, direction)
+    bricks = Bricks.from_dense(grid)
+    for method, config in (("svdag", "svdag32"), ("SA", "tables+huffman"), ("SA+T", "base")):
+        enc = encode(build_dag(bricks, method), config)
+        clipped = prepare(enc)
+        np.testing.assert_array_equal(np.asarray(clipped.bounds), box)
+        t, v, nrm = trace(clipped, origin, direction)
+        t_all, v_all, n_all = trace(prepare(enc, bounds=[[0, 0, 0], [res] * 3]), origin, direction)
+        label = f"{method} {config}"
+        for got, want in ((v, v_ref), (nrm, n_ref), (v, v_all), (nrm, n_all), (t, t_all)):
+            bad = np.flatnonzero(np.any((got != want).reshape(len(got), -1), axis=1))
+            assert bad.size == 0, (label, bad[:5], origin[bad[:5]], direction[bad[:5]], got[bad[:5]], want[bad[:5]])
+        np.testing.assert_allclose(t, t_ref, rtol=2e-6, atol=1e-6, err_msg=label)
+    hits = v_ref[:, 0] >= 0
+    assert 0.2 < hits.mean() < 0.9
+    k = TILE // 6  # every family of grazing rays hits something and misses something
+    assert all(0 < hits[i * k : (i + 1) * k].mean() < 1 for i in range(5))
+
+
+def test_rays_that_miss_the_box_take_no_step():
+    """Rays that cross the grid but pass beside the occupied box never enter the lane loop; with
+    the whole grid as the box they do (and still hit nothing)."""
+    from render import _lanes
+    from render.traverse import _prepare_all
+
+    grid, box = _box_grid()
+    enc = encode(build_dag(Bricks.from_dense(grid), "SA"), "tables+huffman")
+    rng = np.random.default_rng(5)
+    n = 256
+    origin = np.stack([rng.uniform(4, 60, n), rng.uniform(box[1, 1] + 0.5, 64, n), np.full(n, -3.0)], 1)
+    direction = np.stack([rng.uniform(-0.3, 0.3, n), np.zeros(n), np.ones(n)], 1)  # above the box, along z
+    origin, direction = origin.astype(np.float32), direction.astype(np.float32)
+
+    def steps(scene, o, d):
+        _, rows = _prepare_all(scene, o, d, jnp.zeros(o.shape[0], jnp.float32))
+        queue, count = _lanes.live_first(rows[6] < jnp.inf)
+        return count, _lanes.persistent(scene, rows, 64, queue, count)[1]
+
+    clipped, whole = prepare(enc), prepare(enc, bounds=[[0, 0, 0], [64, 64, 64]])
+    assert [int(x) for x in jax.jit(steps)(clipped, origin, direction)] == [0, 0]
+    count, iterations = jax.jit(steps)(whole, origin, direction)
+    assert int(count) == n and int(iterations) > 0
+    for scene in (clipped, whole):
+        assert np.all(trace(scene, origin, direction)[1] == -1)

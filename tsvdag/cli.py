@@ -387,13 +387,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def console() -> int:
     """The ``tsvdag`` console script: :func:`main` on the command line. ``tsvdag render`` first
-    asks JAX for one CPU device per core (``render.traverse.configure_cpu``), so that frames run
+    asks JAX for one CPU device per core (``render.devices.configure_cpu``), so that frames run
     on both cores; this happens here and not in :func:`main`, because JAX fixes its device count
     when it starts and in-process callers of :func:`main` (tests, notebooks) must not depend on
     which command ran first."""
     argv = sys.argv[1:]
     if argv[:1] == ["render"]:
-        from render.traverse import configure_cpu
+        from render.devices import configure_cpu
 
         configure_cpu()
     return main(argv)

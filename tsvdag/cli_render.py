@@ -6,12 +6,18 @@ DESIGN §7).
         [--hits HITS.npz] [--depth D.png] [--normals N.png] [--stats FILE.json] [--quiet]
 
 The renderer is the paper's measurement setup: diffuse surfaces, up to B random bounces, a
-constant white environment, no next-event estimation (:mod:`render.pathtrace`). ``--hits``
-saves the primary rays through the pixel centres and their hits: origin, direction float32
-(H, W, 3), t float32 (H, W) (-1 on a miss), voxel int32 (H, W, 3) (-1 on a miss), normal
-float32 (H, W, 3). ``--stats`` reports compile time (one executable serves both passes) apart
-from running time: ``rays_per_second`` of the primary pass through the pixel centres (median of
-3 runs) and ``frame_time_s``, the median seconds of one path-traced sample frame.
+constant white environment, no next-event estimation (:mod:`render.pathtrace`). The default
+camera looks at the box around the occupied voxels (:func:`render.bounds.occupied_bounds`)
+from an oblique direction, as near as the image's aspect allows; every ray is clipped to that
+box before the traversal. ``--hits`` saves the primary rays through the pixel centres and their
+hits: origin, direction float32 (H, W, 3), t float32 (H, W) (-1 on a miss), voxel int32
+(H, W, 3) (-1 on a miss), normal float32 (H, W, 3). ``--stats`` reports compile time (one
+executable serves both passes) apart from running time: ``rays_per_second`` of the primary pass
+through the pixel centres (median of 3 runs) and ``frame_time_s``, the median seconds of one
+path-traced sample frame, with the camera and ``occupied_bounds`` ([lo, hi) in grid coordinates).
+
+The arguments, the file and the camera are checked with numpy alone, before JAX is imported:
+bad input fails in a fraction of a second.
 """
 
 from __future__ import annotations
@@ -36,13 +42,13 @@ def add_parser(subparsers) -> None:
     r.add_argument(
         "--camera",
         help="eye=X,Y,Z,target=X,Y,Z,fov=DEG[,up=X,Y,Z] in grid coordinates (grid [0, R]³); "
-        "keys left out keep the default oblique view (y up)",
+        "keys left out keep the default oblique view (y up) that frames the occupied voxels",
     )
-    r.add_argument("--width", type=int, default=640)
-    r.add_argument("--height", type=int, default=360)
+    r.add_argument("--width", type=int, default=640, help="image width in pixels (default 640)")
+    r.add_argument("--height", type=int, default=360, help="image height in pixels (default 360)")
     r.add_argument("--spp", type=int, default=16, help="samples per pixel (default 16)")
     r.add_argument("--bounces", type=int, default=4, help="maximum random bounces (default 4, as the paper)")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=int, default=0, help="random seed of the path tracer (default 0)")
     r.add_argument("--out", required=True, help="output IMAGE.png")
     r.add_argument("--hits", help="save the primary rays and hits as .npz")
     r.add_argument("--depth", help="write the primary hit distances as a grey PNG")
@@ -73,21 +79,27 @@ def _device() -> str:
 
 
 def run(args) -> int:
-    """Run ``tsvdag render``; bad input raises TsvdagInputError (the CLI prints it, exit 2)."""
+    """Run ``tsvdag render``; bad input raises TsvdagInputError (the CLI prints it, exit 2)
+    before JAX or the kernel is imported."""
     _check_args(args)
-    import jax
-    from tqdm import tqdm
-
+    from render.bounds import occupied_bounds
     from render.camera import default_camera, parse_camera
-    from render.image import depth_image, normal_image, write_png
-    from render.pathtrace import FrameRenderer, shading, to_srgb
-    from render.traverse import intersect, prepare
     from tsvdag.fileformat import read_tsvdag
 
     enc, meta = read_tsvdag(args.file)
     res = enc.resolution
-    camera = parse_camera(args.camera, res) if args.camera else default_camera(res)
-    scene = prepare(enc)
+    bounds = occupied_bounds(enc)  # the default view frames it; rays are clipped to it
+    aspect = args.width / args.height
+    camera = parse_camera(args.camera, res, bounds, aspect) if args.camera else default_camera(res, bounds, aspect)
+
+    import jax
+    from tqdm import tqdm
+
+    from render.image import depth_image, normal_image, write_png
+    from render.pathtrace import FrameRenderer, shading, to_srgb
+    from render.traverse import intersect, prepare
+
+    scene = prepare(enc, bounds)
     fr = FrameRenderer(intersect, scene, args.width, args.height, args.bounces, shading=shading(resolution=res))
     compile_s = fr.compile(camera)
 
@@ -120,6 +132,7 @@ def run(args) -> int:
         "bounces": args.bounces,
         "seed": args.seed,
         "camera": {k: np.asarray(getattr(camera, k)).tolist() for k in ("eye", "target", "up", "fov")},
+        "occupied_bounds": np.asarray(bounds).tolist(),
         "device": _device(),
         "compile_time_s": compile_s,
         "primary_time_s": statistics.median(primary_s),
