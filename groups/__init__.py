@@ -8,7 +8,7 @@ to by row index (row 0 = identity); ``perms``, ``table``/``compose``, ``inverse`
 """
 
 from groups._cube import CUBE_PERMS, SQUARE_PERMS, cube_determinant, cube_id, cube_perm, square_id, square_perm
-from groups._errors import GroupError
+from groups._errors import GroupError, InputError
 from groups._group import PermutationGroup
 from groups._named import GROUP_NAMES, named_group, parse_elements
 from groups._perm import compose_perms, invert_perms, is_permutation, lehmer_rank, lehmer_unrank
@@ -18,6 +18,7 @@ __all__ = [
     "GROUP_NAMES",
     "SQUARE_PERMS",
     "GroupError",
+    "InputError",
     "PermutationGroup",
     "compose_perms",
     "cube_determinant",

@@ -1,9 +1,16 @@
-"""The error the groups package raises for a subset that is not a group, or any malformed input."""
+"""The errors of bad input, defined here at the bottom of the stack (groups imports no other
+package of the project) so that every layer above raises and catches the same base class."""
 
 from __future__ import annotations
 
-from tsvdag.errors import TsvdagInputError
+
+class InputError(ValueError):
+    """Input that cannot be processed: the message names the problem and the file.
+
+    Re-exported as :class:`tsvdag.errors.TsvdagInputError`: the CLI prints ``error: <message>``
+    on one line and exits with status 2; library users catch it like any ``ValueError``.
+    """
 
 
-class GroupError(TsvdagInputError):
+class GroupError(InputError):
     """Invalid group input: the message names the offending element, token or name."""

@@ -1,6 +1,7 @@
-"""Vectorised canonicalisation, invariance bitmasks and matching kernels (paper §3.4, §4).
-
-Planned (issues: transform groups and vectorised search; translation matching).
+"""Vectorised numpy kernels of the search (paper §3.3–§4.2): canonical forms of a level under a
+group (:mod:`search.canonical`, :mod:`search.symmetric` for all 8!), item stabilizers
+(:mod:`search.stabilizers`), byte tables, and the translation search (:mod:`search.window_hash`).
+Imports only :mod:`groups`; the builders that use these kernels live in :mod:`tsvdag`.
 """
 
 __all__: list[str] = []

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search.stabilizers import Stabilizers
+
 CHUNK_ELEMENTS = 1 << 21  # nodes × 8 slots × |G| int64 keys per kernel call (16 MiB)
 
 
@@ -48,8 +50,6 @@ class LevelCanon:
         return int(self.stab_id.shape[0])
 
     def stabilizers(self):
-        from tsvdag.transform_dag import Stabilizers
-
         sets = self.stab_sets
         if sets is None:
             sets = tuple(np.flatnonzero(m).astype(np.int32) for m in self.stabs)

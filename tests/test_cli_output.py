@@ -187,10 +187,10 @@ def test_library_is_silent_by_default(tmp_path):
     """progress=False (the default) writes nothing, even to a terminal; progress=True gives the
     same structures."""
     from groups import named_group
-    from search.ssvdag import build_ssvdag
     from tsvdag import Bricks, build_svdag
     from tsvdag.decoding import decode_encoded
     from tsvdag.encoding import encode
+    from tsvdag.ssvdag import build_ssvdag
     from tsvdag.transform_dag import build_transform_dag
     from tsvdag.translation_dag import build_translation_dag
 

@@ -4,9 +4,9 @@ direct brute force on tiny sets."""
 import numpy as np
 import pytest
 from conftest import REFERENCE, need
+from translation_oracle import level2_translation_count, translation_parents
 
 from groups import named_group
-from search.translation import level2_translation_count, translation_parents
 from tsvdag import morton, read_svo
 
 

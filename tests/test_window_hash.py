@@ -4,10 +4,10 @@ pipeline against the authors' counts."""
 import numpy as np
 import pytest
 from conftest import REFERENCE, need
+from translation_oracle import translation_parents
 
 from groups import named_group
 from search.cube_maps import COMPOSE, INVERSE, LINEAR, map_coords, transform_grids
-from search.translation import translation_parents
 from search.window_hash import find_parents, key_of
 from tsvdag import read_svo
 from tsvdag.dag import expand

@@ -51,7 +51,7 @@ def build_dag(
     if method == "svdag":
         return svdag if isinstance(source, Bricks) else build_svdag(expand(source), progress)
     if method.startswith("ssvdag"):
-        from search.ssvdag import build_ssvdag
+        from tsvdag.ssvdag import build_ssvdag
 
         return build_ssvdag(svdag, extended=method == "ssvdag", progress=progress)
     if method == "SA+T":

@@ -19,40 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search import canonical, symmetric
+from search.stabilizers import Stabilizers
+from search.transform_ops import transform_leaves
 from tsvdag.bricks import Bricks
 from tsvdag.dag import EMPTY, SVDAG, build_svdag, level_bar
 from tsvdag.errors import TsvdagInputError
-
-
-@dataclass(frozen=True)
-class Stabilizers:
-    """Invariance of the items of one level: item k is unchanged by the group elements
-    ``sets[ids[k]]`` (sorted int32 element indices; a level has few distinct stabilizers).
-
-    ids: int32 (n,); sets: tuple of int32 (size,) arrays.
-    """
-
-    ids: np.ndarray
-    sets: tuple[np.ndarray, ...]
-
-    @staticmethod
-    def from_masks(masks: np.ndarray) -> Stabilizers:
-        """From bool (n, |G|) membership masks."""
-        uniq, ids = np.unique(np.packbits(masks, axis=1), axis=0, return_inverse=True)
-        sets = tuple(np.flatnonzero(np.unpackbits(u)[: masks.shape[1]]).astype(np.int32) for u in uniq)
-        return Stabilizers(ids.astype(np.int32).ravel(), sets)
-
-    def sizes(self) -> np.ndarray:
-        """Stabilizer order of each item, int64 (n,)."""
-        return np.array([len(s) for s in self.sets], np.int64)[self.ids]
-
-    def per_element(self, order: int) -> np.ndarray:
-        """How many items each element leaves unchanged, int64 (order,)."""
-        weight = np.bincount(self.ids, minlength=len(self.sets))
-        out = np.zeros(order, np.int64)
-        for members, w in zip(self.sets, weight, strict=True):  # few distinct stabilizers
-            out[members] += w
-        return out
 
 
 @dataclass(frozen=True)
@@ -100,8 +72,6 @@ class TransformDAG:
 def build_transform_dag(source: Bricks | SVDAG, group, progress: bool = False) -> TransformDAG:
     """Transform-aware DAG of a voxel set (or of an SVDAG) under ``group``; ``progress``: a bar
     over the levels on stderr."""
-    from search import canonical, symmetric
-
     if group.table is not None:
         leaves_fn, nodes_fn = canonical.canonicalise_leaves, canonical.canonicalise_nodes
         cosets = lambda c: canonical.coset_representatives(group, c.stabs)  # noqa: E731
@@ -124,8 +94,6 @@ def build_transform_dag(source: Bricks | SVDAG, group, progress: bool = False) -
 def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_first: bool, bar) -> TransformDAG:
     """The level loop of :func:`build_transform_dag`, bottom-up: canonicalise the leaves, then
     each node level over the canonical pointers to the level below; ``bar`` ticks per level."""
-    from search import canonical
-
     canon = leaves_fn(group, svdag.leaves)
     if keep_first:
         canon = canonical.rebase_to_first(group, canon)
@@ -172,8 +140,6 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
 
 def expand_transform_dag(dag: TransformDAG) -> Bricks:
     """Decode to the voxel set: expand every pointer top-down, composing transforms."""
-    from search.transform_ops import transform_leaves
-
     group = dag.group
     keys = np.zeros(1, np.uint64)
     items = np.zeros(1, np.int64)

@@ -27,7 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from groups import named_group
+from search.stabilizers import Stabilizers
 from tsvdag.dag import EMPTY, SVDAG, level_bar
+from tsvdag.transform_dag import TransformDAG
 
 _MIRRORS = np.arange(8)
 
@@ -122,9 +125,6 @@ def build_ssvdag(svdag: SVDAG, extended: bool = True, progress: bool = False):
 
 def _match_levels(svdag: SVDAG, extended: bool, bar):
     """The level loop of :func:`build_ssvdag`, bottom-up; ``bar`` ticks per level."""
-    from groups import named_group
-    from tsvdag.transform_dag import Stabilizers, TransformDAG
-
     group = named_group("S")  # element index = mirror bits (ids sorted, perm_id 0)
     best, best_t, byte_tracked = _byte_table(extended)
     raw = svdag.leaves.astype("<u8").view(np.uint8).reshape(-1, 8).astype(np.int64)

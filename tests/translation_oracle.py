@@ -1,4 +1,4 @@
-"""Destructive translations of 4³ leaves combined with the 48 cube transforms (§4.2, level 2).
+"""Test oracle: destructive translations of 4³ leaves combined with the 48 cube transforms (§4.2, level 2).
 
 This is the exact, exhaustive search for translation level 2 (DESIGN §4 steps 1–4), also the
 oracle for the fast separable-hash search that levels 3 and 4 need. For a set of leaves it finds,
@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from tsvdag import morton
+from tsvdag.dag import EMPTY
+from tsvdag.transform_dag import build_transform_dag
 
 RESOLUTION = 4
 LEVEL = 2
@@ -76,9 +78,6 @@ def level2_translation_count(svdag, group) -> int:
     """Items at level 2 of the S+A+T2 DAG of an SVDAG read in file order (DESIGN §4): the leaves
     referenced by the kept S+A level-3 nodes (each class's lowest-index member), reduced to the
     distinct parents chosen by :func:`translation_parents`."""
-    from tsvdag.dag import EMPTY
-    from tsvdag.transform_dag import build_transform_dag
-
     kept = build_transform_dag(svdag, group).source_index[1]
     rows = svdag.nodes[0][kept]
     items = np.unique(rows[rows != EMPTY])
