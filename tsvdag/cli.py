@@ -213,9 +213,9 @@ def _voxelize(args) -> None:
 
 def _encode(args) -> None:
     from tsvdag.decoding import decode_encoded
-    from tsvdag.encoding import encode
+    from tsvdag.encoding import encode_many
     from tsvdag.fileformat import write_tsvdag
-    from tsvdag.stats import encoded_sizes, peak_rss_mb, structure_stats
+    from tsvdag.stats import encoded_sizes, peak_rss_mb, size_configs, structure_stats
 
     if args.encoding == "svdag32" and args.method != "svdag":
         raise TsvdagInputError("--encoding svdag32 stores plain SVDAGs: use --method svdag")
@@ -224,7 +224,9 @@ def _encode(args) -> None:
     timings: dict = {}
     loaded, svdag, structure = _load_and_build(args, args.method, group, timings)
     t0 = time.perf_counter()
-    enc = encode(structure, args.encoding, progress)
+    # one reference-count order serves the file's encoding and the size table's (encode_many)
+    encoded = encode_many(structure, list(dict.fromkeys([args.encoding, *size_configs(structure)])), progress)
+    enc = encoded[args.encoding]
     timings["encode"] = time.perf_counter() - t0
     order = getattr(getattr(structure, "group", None), "order", 1)
     write_tsvdag(args.out, enc, method="group" if group is not None else args.method, group_order=order)
@@ -235,7 +237,7 @@ def _encode(args) -> None:
         raise RuntimeError("encoded structure does not decode to the input voxels")  # a bug, not bad input
     t0 = time.perf_counter()
     sizes = structure_stats(loaded.bricks, svdag)["size_bytes"]
-    sizes.update(encoded_sizes(structure, progress, known={args.encoding: enc.size_bytes}))
+    sizes.update(encoded_sizes(structure, progress, known={c: e.size_bytes for c, e in encoded.items()}))
     sizes["encoded"] = enc.size_bytes
     timings["sizes"] = time.perf_counter() - t0
     stats = {

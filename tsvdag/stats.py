@@ -59,22 +59,28 @@ def structure_stats(bricks: Bricks, dag: SVDAG, method: str = "svdag") -> dict:
     }
 
 
-def encoded_sizes(structure, progress: bool = False, known: dict[str, int] | None = None) -> dict:
-    """Bytes of ``structure`` under every encoding that can hold it (DESIGN §5): the paper's
-    16-bit encoding in its three configurations (cube transforms, with or without translations, or
-    octant permutations), and Villanueva's SSVDAG encoding for mirror-only structures.
-
-    ``known``: sizes already computed, by encoding name (``{"tables+huffman": 279390}``), reused
-    instead of encoding again; ``progress``: a bar over the encodings on stderr."""
+def size_configs(structure) -> list[str]:
+    """The encodings :func:`encoded_sizes` reports for ``structure`` (DESIGN §5): the paper's
+    16-bit encoding in its three configurations for cube transforms (with or without
+    translations) or octant permutations, and Villanueva's SSVDAG encoding for mirror-only
+    structures; none for other groups."""
     from tsvdag.encoding import pointers_of
 
     group = getattr(structure, "group", None)
     if group is not None and group.id_kind != "cube" and not (group.id_kind == "lehmer" and group.n == 8):
-        return {}
+        return []
     configs = ["base", "tables", "tables+huffman"]
     p = pointers_of(structure) if group is not None else None
     if p is not None and not p.axis and not p.perm8:  # mirrors only
         configs.append("ssvdag")
+    return configs
+
+
+def encoded_sizes(structure, progress: bool = False, known: dict[str, int] | None = None) -> dict:
+    """Bytes of ``structure`` under every encoding of :func:`size_configs`, keyed
+    ``tdag16_base`` ... ``ssvdag``. ``known``: sizes already computed, by encoding name
+    (``{"tables+huffman": 279390}``), reused instead of encoding again; ``progress``: a bar on stderr."""
+    configs = size_configs(structure)
     return {_size_key(c): size for c, size in _sizes(structure, configs, progress, known or {}).items()}
 
 
