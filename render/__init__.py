@@ -16,7 +16,7 @@ input before it pays for JAX.
 from importlib import import_module
 
 _HOMES = {
-    "Scene": "render.traverse",
+    "Scene": "render.scene",
     "compile_unsplit": "render.traverse",
     "intersect": "render.traverse",
     "prepare": "render.traverse",

@@ -24,16 +24,13 @@ crossing test (see :func:`_choose_stage`).
 from __future__ import annotations
 
 from functools import partial
-from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from render import _nodes
-
-if TYPE_CHECKING:
-    from render.traverse import Scene
+from render.scene import Scene
 
 _F32 = jnp.float32
 _I32 = jnp.int32
