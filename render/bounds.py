@@ -26,31 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsvdag.encoding import Encoded, EncodedLevel
+from tsvdag.encoding import Encoded
 
 BUDGET = 1 << 16  # instances per level: ~10 ms of numpy per level
-
-
-def _children(level: EncodedLevel, offsets: np.ndarray, svdag32: bool):
-    """Children of the nodes at ``offsets`` int64 (k,): (instance, stored slot, value, words),
-    int64 each. The words of :func:`tsvdag.decoding._read_pointers`, read without converting the
-    whole level (a level of a 64k³ scene holds tens of millions of words)."""
-    words = level.words
-    header = words[offsets].astype(np.int64)
-    if svdag32:  # child mask, then two words per child
-        codes = ((header[:, None] >> np.arange(8)) & 1) * 2
-        start = offsets[:, None] + 2 + np.cumsum(codes, axis=1) - codes
-    else:
-        codes = (header[:, None] >> (2 * np.arange(8))) & 3  # (k, 8)
-        start = offsets[:, None] + 1 + np.cumsum(codes, axis=1) - codes
-    inst, slot = np.nonzero(codes)
-    n = codes[inst, slot]
-    pos = start[inst, slot]
-    value = words[pos].astype(np.int64)
-    for k in (1, 2):
-        m = n > k
-        value[m] |= words[pos[m] + k].astype(np.int64) << (16 * k)
-    return inst, slot, value, n
 
 
 def _union(lo: np.ndarray, hi: np.ndarray, floor: np.ndarray) -> np.ndarray:
@@ -84,7 +62,7 @@ def occupied_bounds(enc: Encoded, budget: int = BUDGET) -> np.ndarray:
     structure that decodes (:func:`tsvdag.decoding.decode_encoded` holds only voxels inside it);
     exact when the boundary cells of every level fit ``budget``."""
     from groups import named_group
-    from tsvdag.decoding import _linear, _split_translated
+    from tsvdag.decoding import _linear, _split_translated, read_pointers
 
     res = int(enc.resolution)
     cube = named_group("all" if enc.perm8 else "SA")
@@ -99,7 +77,7 @@ def occupied_bounds(enc: Encoded, budget: int = BUDGET) -> np.ndarray:
     floor = np.array([[res] * 3, [0] * 3], np.int64)  # the box of the dropped cells (empty)
     size = res
     for depth, level in enumerate(reversed(enc.levels)):
-        inst, slot, value, nwords = _children(level, offsets, svdag32)
+        inst, slot, value, nwords = read_pointers(level, offsets, svdag32)
         if inst.shape[0] > budget:  # these cells bound their voxels
             return _finish(_union(np.maximum(win_lo, corner), np.minimum(win_hi, corner + size), floor))
         size //= 2

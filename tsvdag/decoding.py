@@ -20,10 +20,12 @@ CUBE_AXES = _PERMS[np.arange(48) >> 3]  # int64 (48, 3)
 CUBE_SIGNS = 1 - 2 * ((np.arange(48)[:, None] >> np.arange(3)) & 1)  # int64 (48, 3)
 
 
-def _read_pointers(level: EncodedLevel, offsets: np.ndarray, svdag32: bool = False):
-    """Children of the nodes at ``offsets``: (instance, slot, value, words), int64 each."""
-    words = level.words.astype(np.int64)
-    header = words[offsets]
+def read_pointers(level: EncodedLevel, offsets: np.ndarray, svdag32: bool = False):
+    """Children of the nodes at ``offsets`` int64 (k,) of a node level: (instance, stored slot,
+    pointer value, words), int64 each (Algorithm 1's header codes, DESIGN §5). Only the words it
+    reads are widened, not the whole level (a level of a 64k³ scene holds tens of millions)."""
+    words = level.words
+    header = words[offsets].astype(np.int64)
     if svdag32:  # child mask, then two words per child
         codes = ((header[:, None] >> np.arange(8)) & 1) * 2
         start = offsets[:, None] + 2 + np.cumsum(codes, axis=1) - codes
@@ -33,10 +35,10 @@ def _read_pointers(level: EncodedLevel, offsets: np.ndarray, svdag32: bool = Fal
     inst, slot = np.nonzero(codes)
     n = codes[inst, slot]
     pos = start[inst, slot]
-    value = words[pos]
+    value = words[pos].astype(np.int64)
     for k in (1, 2):
         m = n > k
-        value[m] |= words[pos[m] + k] << (16 * k)
+        value[m] |= words[pos[m] + k].astype(np.int64) << (16 * k)
     return inst, slot, value, n
 
 
@@ -136,7 +138,7 @@ def _decode_translated(enc: Encoded, bar) -> Bricks:
     for depth, level in enumerate(reversed(enc.levels)):
         child_level = top - depth + 2
         lt = child_level if child_level <= enc.translation_level else 0
-        inst, slot, value, nwords = _read_pointers(level, offsets)
+        inst, slot, value, nwords = read_pointers(level, offsets)
         index, tid, off = _split_translated(enc, level, value, nwords, lt)
         a = acc[inst]
         world = cube.perms[a, slot].astype(np.int64)
@@ -180,7 +182,7 @@ def _decode(enc: Encoded, bar) -> Bricks:
     offsets = np.zeros(1, np.int64)
     acc = np.array([enc.root_tid], np.int64)
     for depth, level in enumerate(reversed(enc.levels)):
-        inst, slot, value, nwords = _read_pointers(level, offsets, enc.config == "svdag32")
+        inst, slot, value, nwords = read_pointers(level, offsets, enc.config == "svdag32")
         index, tid = _split(enc, level, value, nwords)
         if enc.config == "svdag32" and depth < len(enc.levels) - 1:
             index = index * 2  # uint32 offsets -> uint16 words

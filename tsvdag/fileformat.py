@@ -66,7 +66,7 @@ from typing import NoReturn
 import numpy as np
 
 from tsvdag.bricks import MAX_RESOLUTION, MIN_RESOLUTION, check_resolution, root_level
-from tsvdag.decoding import _read_pointers, _split_translated
+from tsvdag.decoding import _split_translated, read_pointers
 from tsvdag.encoding import HUFFMAN_LIMIT, Encoded, EncodedLevel
 from tsvdag.errors import TsvdagInputError
 
@@ -414,7 +414,7 @@ def _check_level(enc: Encoded, li: int, level: EncodedLevel, fail) -> None:
     if svdag32 and words[off + 1].any():
         fail(f"level {lv}: the high word of an svdag32 child mask is not zero")
 
-    inst, slot, value, nwords = _read_pointers(level, off, svdag32)
+    inst, slot, value, nwords = read_pointers(level, off, svdag32)
 
     def where(i: int) -> str:
         return f"level {lv}: node at word {off[inst[i]]}, octant {slot[i]}"
