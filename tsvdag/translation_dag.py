@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from search.stabilizers import Stabilizers
 from tsvdag import morton
 from tsvdag.bricks import Bricks
 from tsvdag.dag import EMPTY, SVDAG, build_svdag, level_bar
 from tsvdag.errors import TsvdagInputError
-from tsvdag.transform_dag import Stabilizers, TransformDAG, build_transform_dag
+from tsvdag.transform_dag import TransformDAG, build_transform_dag
 
 MAX_TRANSLATION_LEVEL = 4
 
