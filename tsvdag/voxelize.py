@@ -15,11 +15,13 @@ d = max(bit_width(R-1) - 14, 1), and voxelize each tile with the mesh translated
 tile's corner, which changes float rounding. Degenerate triangles (zero cross product in tile
 coordinates) are skipped.
 
-Vectorisation: instead of testing every voxel of a triangle's bounding box, we enumerate the
-columns of its box along the dominant normal axis, keep those that pass the (exact) 2D test in
-that plane, and test only the 2–4 voxels per column around the plane's depth, found in float64
-with a generous margin. Because the float32 tests decide, the result is the same as testing the
-whole box. Work is chunked so memory is bounded by the chunk and the output bricks.
+Instead of testing every voxel of a triangle's bounding box, the compiled kernel
+(:mod:`tsvdag.voxel_kernel`) walks the columns of its box along the dominant normal axis, keeps
+those that pass the (exact) 2D test in that plane, and tests only the 2–5 voxels per column
+around the plane's depth, found in float64 with a generous margin. Because the float32 tests
+decide, the result is the same as testing the whole box. The kernel fills buffers of
+CHUNK_VOXELS voxels, each reduced to bricks at once, so memory is bounded by the buffer and the
+output bricks.
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,14 +36,11 @@ from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution
 from tsvdag.dag import group_min
 from tsvdag.errors import TsvdagInputError
+from tsvdag.triangle_table import triangle_table
 
 _F = np.float32
-_HALF = _F(0.5)
-_ONE = _F(1.0)
-_ZERO = _F(0.0)
-_EPS = _F(1e-6)  # the authors' loop-bound epsilon
-OTHER_AXES = ((1, 2), (2, 0), (0, 1))  # the two axes spanning the plane orthogonal to each axis
-CHUNK_COLUMNS = 1 << 20  # bounding-box columns processed at once (memory ~ 100 B each)
+CHUNK_COLUMNS = 1 << 20  # bounding boxes' columns per chunk when finding the triangles near boxes
+CHUNK_VOXELS = 1 << 21  # brick entries emitted per kernel call (32 B each)
 
 
 def fit_to_grid(vertices: np.ndarray, resolution: int) -> np.ndarray:
@@ -55,195 +53,6 @@ def fit_to_grid(vertices: np.ndarray, resolution: int) -> np.ndarray:
     extent = v.max(axis=0) - lower
     scale = _F(resolution) / extent.max()
     return (v + (-lower)) * scale
-
-
-@dataclass(frozen=True)
-class _Triangles:
-    """Non-degenerate triangles of one tile with their test constants, float32 unless noted.
-
-    v: (T, 3, 3) vertices; n: (T, 3) unnormalised normal; lo, hi: (T, 3) bounding box;
-    dominant: int (T,) axis of the largest |n|; table: (T, TABLE_WIDTH) the constants of the
-    plane and edge tests packed per triangle, so that a candidate voxel gathers one row;
-    kept: int64 (T,) the row of each triangle in the input of :func:`_triangle_tables`.
-    """
-
-    v: np.ndarray
-    n: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    dominant: np.ndarray
-    table: np.ndarray
-    kept: np.ndarray
-
-
-# Columns of the packed table: normal, the two plane offsets, then for each axis plane the
-# three edge normals (2 each) and offsets, and whether the plane's edge tests apply.
-_NRM, _D1, _D2, _EDGES, _HAS_PLANE = 0, 3, 4, 5, 32
-TABLE_WIDTH = 35
-
-
-def _edge_cols(axis: int, edge: int) -> tuple[int, int, int]:
-    base = _EDGES + 9 * axis + 3 * edge
-    return base, base + 1, base + 2
-
-
-def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
-
-
-def _argmax_abs(abs_n: np.ndarray) -> np.ndarray:
-    """Index of the largest component with the authors' tie rule, int (T,)."""
-    x, y, z = abs_n[:, 0], abs_n[:, 1], abs_n[:, 2]
-    return np.where(x > y, np.where(x > z, 0, 2), np.where(y > z, 1, 2))
-
-
-def _triangle_tables(v: np.ndarray, conservative: bool) -> _Triangles:
-    """Constants for triangles with vertices v, float32 (T, 3, 3), degenerate ones removed."""
-    e = np.stack([v[:, 1] - v[:, 0], v[:, 2] - v[:, 1], v[:, 0] - v[:, 2]], axis=1)
-    a, b = e[:, 0], e[:, 1]
-    n = np.stack(
-        [
-            a[:, 1] * b[:, 2] - b[:, 1] * a[:, 2],
-            a[:, 2] * b[:, 0] - b[:, 2] * a[:, 0],
-            a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1],
-        ],
-        axis=-1,
-    )
-    keep = np.any(n != 0, axis=1)
-    kept = np.flatnonzero(keep)
-    v, e, n = v[keep], e[keep], n[keep]
-    abs_n = np.abs(n)
-    dominant = _argmax_abs(abs_n)
-    v0 = v[:, 0]
-    if conservative:
-        c = np.where(n > 0, _ONE, _ZERO)
-        d1 = _dot3(n, c - v0)
-        d2 = _dot3(n, (_ONE - c) - v0)
-    else:
-        half_n = _HALF * np.take_along_axis(abs_n, dominant[:, None], axis=1)[:, 0]
-        base = _dot3(n, _HALF - v0)
-        d1 = base + half_n
-        d2 = base - half_n
-    table = np.empty((v.shape[0], TABLE_WIDTH), _F)
-    table[:, _NRM : _NRM + 3], table[:, _D1], table[:, _D2] = n, d1, d2
-    table[:, _HAS_PLANE : _HAS_PLANE + 3] = abs_n > 0
-    for axis, (a1, a2) in enumerate(OTHER_AXES):
-        sign = np.where(n[:, axis] >= 0, _ONE, -_ONE)[:, None]
-        n0 = -e[:, :, a2] * sign  # (T, 3 edges)
-        n1 = e[:, :, a1] * sign
-        p0, p1 = v[:, :, a1], v[:, :, a2]
-        if conservative:
-            d = (-(n0 * p0 + n1 * p1) + np.maximum(_ZERO, n0)) + np.maximum(_ZERO, n1)
-        else:
-            a0, a1_ = np.abs(n0), np.abs(n1)
-            d = (n0 * (_HALF - p0) + n1 * (_HALF - p1)) + _HALF * np.where(a0 > a1_, a0, a1_)
-        for edge in range(3):
-            c0, c1, c2 = _edge_cols(axis, edge)
-            table[:, c0], table[:, c1], table[:, c2] = n0[:, edge], n1[:, edge], d[:, edge]
-    return _Triangles(v=v, n=n, lo=v.min(axis=1), hi=v.max(axis=1), dominant=dominant, table=table, kept=kept)
-
-
-def _passes_edges(table: np.ndarray, t: np.ndarray, axis: int, p: np.ndarray) -> np.ndarray:
-    """Schwarz–Seidel edge tests in the plane orthogonal to ``axis``.
-
-    table: the packed constants; t: int (k,) triangle of each candidate; p: float32 (k, 3)
-    voxel corners. The bounding-box part of the 2D test is not repeated here: candidates are
-    enumerated inside the exact box range (see :func:`_box_range`). Returns bool (k,).
-    """
-    a1, a2 = OTHER_AXES[axis]
-    q1, q2 = p[:, a1], p[:, a2]
-    base = _EDGES + 9 * axis
-    rows = table[t, base : base + 9]  # one contiguous gather: much faster than nine
-    inside = (q1 * rows[:, 0] + q2 * rows[:, 1]) + rows[:, 2] >= 0
-    inside &= (q1 * rows[:, 3] + q2 * rows[:, 4]) + rows[:, 5] >= 0
-    inside &= (q1 * rows[:, 6] + q2 * rows[:, 7]) + rows[:, 8] >= 0
-    return inside | (table[t, _HAS_PLANE + axis] == 0)
-
-
-def _passes_plane(table: np.ndarray, t: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Triangle-plane test: the plane crosses the voxel's critical segment. bool (k,)."""
-    rows = table[t, _NRM : _D2 + 1]
-    d = _dot3(rows, p)
-    return (d + rows[:, 3]) * (d + rows[:, 4]) <= 0
-
-
-def _box_range(lo: np.ndarray, hi: np.ndarray, lower, upper) -> tuple[np.ndarray, np.ndarray]:
-    """Integer voxel range [first, last] per axis that the authors test and that passes, clipped.
-
-    Their box-overlap test rejects voxel q when q + 1 < lo or q > hi (float32, exact for integer
-    q < 2^24), so q in [ceil(lo) - 1, floor(hi)] passes. But they only loop over
-    [floor(lo - 1e-6), ceil(hi + 1e-6)) in float32, and where lo or hi is an integer too large
-    for 1e-6 to move it, that loop leaves out the voxel that merely touches the box. Both
-    bounds apply. The result is then clipped to the integer box [lower, upper] (inclusive, tile
-    coordinates; scalars or per-axis arrays): the whole tile [0, size - 1], or the part of it
-    that a pipeline box covers. Clipping only drops candidates, never changes a decision.
-    """
-    first = np.maximum(np.ceil(lo).astype(np.int64) - 1, np.floor(lo - _EPS).astype(np.int64))
-    last = np.minimum(np.floor(hi).astype(np.int64), np.ceil(hi + _EPS).astype(np.int64) - 1)
-    return np.maximum(first, lower), np.minimum(last, upper)
-
-
-def _columns(
-    tri: _Triangles, t: np.ndarray, axis: int, lower: np.ndarray, upper: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Columns along ``axis`` of the bounding boxes of triangles t (all dominant on axis), clamped
-    to the box [lower, upper] (int64 (3,), inclusive, tile coordinates).
-
-    Returns (triangle index, u, v) of every column, int64 (k,), with u, v the coordinates on
-    OTHER_AXES[axis].
-    """
-    a1, a2 = OTHER_AXES[axis]
-    first, last = _box_range(tri.lo[t], tri.hi[t], lower, upper)
-    u0, u1, w0, w1 = first[:, a1], last[:, a1], first[:, a2], last[:, a2]
-    nu = u1 - u0 + 1
-    count = np.maximum(nu, 0) * np.maximum(w1 - w0 + 1, 0)
-    idx = np.repeat(np.arange(t.shape[0]), count)
-    local = np.arange(idx.shape[0]) - np.repeat(np.cumsum(count) - count, count)
-    return t[idx], u0[idx] + local % nu[idx], w0[idx] + local // nu[idx]
-
-
-def _column_voxels(
-    tri: _Triangles,
-    t: np.ndarray,
-    axis: int,
-    u: np.ndarray,
-    w: np.ndarray,
-    size: int,
-    conservative: bool,
-    lower: np.ndarray,
-    upper: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Voxels (k, 3) int64 in tile coordinates of triangle t that pass every test, and the
-    triangle (row of ``tri``) of each, int64 (k,).
-
-    size: the authors' tile width (sets the float64 candidate margin); the depths tested are
-    clipped to [lower[axis], upper[axis]] like the columns (see :func:`_columns`).
-    """
-    a1, a2 = OTHER_AXES[axis]
-    p = np.zeros((t.shape[0], 3), _F)
-    p[:, a1], p[:, a2] = u, w
-    keep = _passes_edges(tri.table, t, axis, p)  # the dominant plane's test ignores the depth
-    t, u, w = t[keep], u[keep], w[keep]
-    # Depth of the triangle plane at the column centre, float64: only to pick candidates.
-    n = tri.n[t].astype(np.float64)
-    offset = _dot3(n, tri.v[t, 0].astype(np.float64))
-    depth = (offset - n[:, a1] * (u + 0.5) - n[:, a2] * (w + 0.5)) / n[:, axis]
-    spread = 0.5 * (np.abs(n[:, a1]) + np.abs(n[:, a2])) / np.abs(n[:, axis]) if conservative else 0.0
-    margin = 0.05 + 1e-5 * size
-    box_first, box_last = _box_range(tri.lo[t, axis], tri.hi[t, axis], lower[axis], upper[axis])
-    first = np.maximum(np.ceil(depth - spread - 1.0 - margin).astype(np.int64), box_first)
-    last = np.minimum(np.floor(depth + spread + margin).astype(np.int64), box_last)
-    count = np.maximum(last - first + 1, 0)
-    idx = np.repeat(np.arange(t.shape[0]), count)
-    depth_idx = first[idx] + np.arange(idx.shape[0]) - np.repeat(np.cumsum(count) - count, count)
-    t = t[idx]
-    vox = np.empty((t.shape[0], 3), np.int64)
-    vox[:, a1], vox[:, a2], vox[:, axis] = u[idx], w[idx], depth_idx
-    p = vox.astype(_F)
-    keep = _passes_plane(tri.table, t, p)
-    keep &= _passes_edges(tri.table, t, a1, p)
-    keep &= _passes_edges(tri.table, t, a2, p)
-    return vox[keep], t[keep]
 
 
 def tile_depth(resolution: int) -> int:
@@ -419,17 +228,20 @@ def _tile_voxels(
     touch, uint64 (n, 2) (:func:`first_touch`), else None."""
     parts = []
     tile = _voxelizer_tile_index(corner, size, resolution)
-    if verts.shape[0]:
-        tri = _triangle_tables(verts + (-corner.astype(_F)), conservative)
-        for axis in range(3):
-            for t, u, w in _column_batches(tri, axis, lower, upper):
-                vox, t_vox = _column_voxels(tri, t, axis, u, w, size, conservative, lower, upper)
-                g = vox + corner
-                keys = morton.encode(g[:, 0] >> 2, g[:, 1] >> 2, g[:, 2] >> 2)
-                bits = np.left_shift(np.uint64(1), morton.leaf_bit(g[:, 0], g[:, 1], g[:, 2]))
-                times = None if face_ids is None else first_touch(tile, face_ids[tri.kept[t_vox]], vox)
-                parts.append(_reduce_bricks(keys, bits, times))
     timed = face_ids is not None
+    if verts.shape[0]:
+        from tsvdag.voxel_kernel import emit_voxels  # numba: ~0.25 s to import, paid only to voxelize
+
+        tri = triangle_table(verts + (-corner.astype(_F)), conservative)
+        faces = face_ids[tri.kept] if timed else np.zeros(tri.kept.shape[0], np.int64)
+        args = (tri.table, tri.v, tri.lo, tri.hi, tri.dominant, faces, tile, corner.astype(np.int64))
+        args += (np.asarray(lower, np.int64), np.asarray(upper, np.int64), size, conservative)
+        out = tuple(np.empty(CHUNK_VOXELS, np.uint64) for _ in range(4))
+        start = np.zeros(2, np.int64)
+        while start[0] < tri.table.shape[0]:
+            n, start[0], start[1] = emit_voxels(*args, start, *out)
+            keys, masks, major, minor = (a[:n] for a in out)
+            parts.append(_reduce_bricks(keys, masks, np.stack([major, minor], axis=1) if timed else None))
     if not parts:
         return np.zeros(0, np.uint64), np.zeros(0, np.uint64), np.zeros((0, 2), np.uint64) if timed else None
     keys, masks, times = zip(*parts, strict=True)
@@ -460,7 +272,7 @@ def _reduce_bricks(keys: np.ndarray, bits: np.ndarray, times: np.ndarray | None)
     per brick: (keys, masks, times or None)."""
     if keys.size == 0:
         return keys, bits, times
-    order = np.argsort(keys, kind="stable")
+    order = np.argsort(keys)  # any order within a brick: masks are OR-ed and times reduced by min
     k = keys[order]
     starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
     masks = np.bitwise_or.reduceat(bits[order], starts)
@@ -563,19 +375,6 @@ def voxelize_box(
         for corner, lower, upper, near in pieces
     ]
     return _assemble(resolution, parts, s, times)
-
-
-def _column_batches(
-    tri: _Triangles, axis: int, lower: np.ndarray, upper: np.ndarray
-) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Columns of the triangles dominant on ``axis`` inside the box [lower, upper], about
-    CHUNK_COLUMNS at a time."""
-    t_axis = np.flatnonzero(tri.dominant == axis)
-    a1, a2 = OTHER_AXES[axis]
-    ext1 = np.clip(tri.hi[t_axis, a1], lower[a1], upper[a1] + 1) - np.clip(tri.lo[t_axis, a1], lower[a1], upper[a1] + 1)
-    ext2 = np.clip(tri.hi[t_axis, a2], lower[a2], upper[a2] + 1) - np.clip(tri.lo[t_axis, a2], lower[a2], upper[a2] + 1)
-    for part in _chunks(((ext1 + 2) * (ext2 + 2)).astype(np.int64), CHUNK_COLUMNS):
-        yield _columns(tri, t_axis[part], axis, lower, upper)
 
 
 def _progress(enabled: bool, total: float):

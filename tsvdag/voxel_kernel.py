@@ -1,0 +1,157 @@
+"""The per-voxel triangle tests of the voxelizer, compiled (numba; DESIGN §6).
+
+:func:`emit_voxels` walks, for each triangle of one authors' voxelizer tile, the columns of its
+bounding box along its dominant axis, keeps the columns that pass the 2D edge test in that
+plane, and tests the few voxels of each column around the plane's depth (the float64 depth only
+picks candidates; the float32 tests decide). Every test is the authors' float32 expression in
+their operation order: numba compiles float32 arithmetic as float32 and, without ``fastmath``,
+never contracts a multiply and an add into one rounding, so the decisions are theirs bit for
+bit. Fused this way, no per-candidate temporary is written to memory: several times faster than
+the same tests as numpy array expressions.
+
+The triangle constants come packed per row of ``table`` (:func:`tsvdag.triangle_table.triangle_table`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from tsvdag.triangle_table import D1, D2, EDGES, HAS_PLANE, NRM
+
+MAX_DEPTHS = 6  # candidates per column: at most 5 (|spread| <= 1, margin <= 0.25), one spare
+
+_EPS = np.float32(1e-6)  # the authors' loop-bound epsilon
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _other(axis):
+    if axis == 0:
+        return 1, 2
+    if axis == 1:
+        return 2, 0
+    return 0, 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def box_first(lo, lower):
+    """First voxel of the authors' box loop that passes their box test, clipped at ``lower``:
+    their test keeps q with q + 1 >= lo, their loop starts at floor(lo - 1e-6) (float32)."""
+    return max(math.ceil(lo) - 1, math.floor(lo - _EPS), lower)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def box_last(hi, upper):
+    """Last voxel as :func:`box_first`: q <= hi, and their loop ends before ceil(hi + 1e-6)."""
+    return min(math.floor(hi), math.ceil(hi + _EPS) - 1, upper)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _edges(table, t, axis, q1, q2):
+    """Schwarz–Seidel edge tests in the plane orthogonal to ``axis`` at (q1, q2), float32."""
+    if table[t, HAS_PLANE + axis] == 0:
+        return True
+    b = EDGES + 9 * axis
+    return (
+        (q1 * table[t, b] + q2 * table[t, b + 1]) + table[t, b + 2] >= 0
+        and (q1 * table[t, b + 3] + q2 * table[t, b + 4]) + table[t, b + 5] >= 0
+        and (q1 * table[t, b + 6] + q2 * table[t, b + 7]) + table[t, b + 8] >= 0
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _spread3(v):
+    v = np.uint64(v) & np.uint64(0x1FFFFF)
+    v = (v | (v << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+    v = (v | (v << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+    v = (v | (v << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+    v = (v | (v << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+    v = (v | (v << np.uint64(2))) & np.uint64(0x1249249249249249)
+    return v
+
+
+@njit(cache=True, nogil=True)
+def emit_voxels(
+    table, v, lo, hi, dominant, faces, tile, corner, lower, upper, size, conservative, start, keys, masks, major, minor
+):
+    """Voxels that the triangles set, from position ``start`` on, until the output is full.
+
+    table: float32 (T, TABLE_WIDTH); v: float32 (T, 3, 3) vertices, lo, hi float32 (T, 3)
+    their bounds, all in the tile's coordinates; dominant: int (T,); faces: int64 (T,) each
+    triangle's index in the mesh; tile: the tile's place in the authors' loop; corner: int64 (3,)
+    the tile's corner in the grid; lower, upper: int64 (3,) the inclusive part of the tile to
+    keep; size: the tile's width (sets the candidate margin); start: int64 (2,) (triangle,
+    column) to resume at. Writes up to len(keys) entries: brick key (Morton), mask of the voxels
+    set in the brick, their first touch (major = tile << 40 | face, minor = z << 32 | y << 16 |
+    x, tile coordinates); voxels of one brick that follow each other share an entry, others may
+    repeat a brick. Returns (entries written, triangle, column) where the next call resumes; the
+    triangle is T when every triangle is done.
+    """
+    capacity = keys.shape[0]
+    n_out = 0
+    margin = 0.05 + 1e-5 * size
+    tile_major = np.uint64(tile) << np.uint64(40)
+    col0 = start[1]
+    for t in range(start[0], table.shape[0]):
+        axis = dominant[t]
+        a1, a2 = _other(axis)
+        u0 = box_first(lo[t, a1], lower[a1])
+        u1 = box_last(hi[t, a1], upper[a1])
+        w0 = box_first(lo[t, a2], lower[a2])
+        w1 = box_last(hi[t, a2], upper[a2])
+        d_first = box_first(lo[t, axis], lower[axis])
+        d_last = box_last(hi[t, axis], upper[axis])
+        nu = u1 - u0 + 1
+        ncols = nu * (w1 - w0 + 1) if nu > 0 and w1 >= w0 else 0
+        n0, n1, n2 = np.float64(table[t, NRM]), np.float64(table[t, NRM + 1]), np.float64(table[t, NRM + 2])
+        n_ax = (n0, n1, n2)[axis]
+        n_a1 = (n0, n1, n2)[a1]
+        n_a2 = (n0, n1, n2)[a2]
+        offset = (n0 * np.float64(v[t, 0, 0]) + n1 * np.float64(v[t, 0, 1])) + n2 * np.float64(v[t, 0, 2])
+        spread = 0.5 * (abs(n_a1) + abs(n_a2)) / abs(n_ax) if conservative else 0.0
+        major_t = tile_major | np.uint64(faces[t])
+        for c in range(col0, ncols):
+            if n_out + MAX_DEPTHS > capacity:
+                return n_out, t, c
+            u = u0 + c % nu
+            w = w0 + c // nu
+            if not _edges(table, t, axis, np.float32(u), np.float32(w)):
+                continue
+            depth = ((offset - n_a1 * (u + 0.5)) - n_a2 * (w + 0.5)) / n_ax
+            first = max(math.ceil(((depth - spread) - 1.0) - margin), d_first)
+            last = min(math.floor((depth + spread) + margin), d_last)
+            for d in range(first, last + 1):
+                if axis == 0:
+                    x, y, z = d, u, w
+                elif axis == 1:
+                    x, y, z = w, d, u
+                else:
+                    x, y, z = u, w, d
+                px, py, pz = np.float32(x), np.float32(y), np.float32(z)
+                dot = (table[t, NRM] * px + table[t, NRM + 1] * py) + table[t, NRM + 2] * pz
+                if not (dot + table[t, D1]) * (dot + table[t, D2]) <= 0:
+                    continue
+                pa = (px, py, pz)
+                b1, b2 = _other(a1)
+                if not _edges(table, t, a1, pa[b1], pa[b2]):
+                    continue
+                b1, b2 = _other(a2)
+                if not _edges(table, t, a2, pa[b1], pa[b2]):
+                    continue
+                gx, gy, gz = x + corner[0], y + corner[1], z + corner[2]
+                key = _spread3(gx >> 2) | (_spread3(gy >> 2) << np.uint64(1)) | (_spread3(gz >> 2) << np.uint64(2))
+                # the voxel's bit in its brick: the Morton code of (x, y, z) & 3
+                bit = (gx & 1) | ((gy & 1) << 1) | ((gz & 1) << 2) | ((gx & 2) << 2) | ((gy & 2) << 3) | ((gz & 2) << 4)
+                mask = np.uint64(1) << np.uint64(bit)
+                time = (np.uint64(z) << np.uint64(32)) | (np.uint64(y) << np.uint64(16)) | np.uint64(x)
+                if n_out and keys[n_out - 1] == key:  # neighbours share a brick: merge them here
+                    masks[n_out - 1] |= mask
+                    if major_t < major[n_out - 1] or (major_t == major[n_out - 1] and time < minor[n_out - 1]):
+                        major[n_out - 1], minor[n_out - 1] = major_t, time
+                    continue
+                keys[n_out], masks[n_out], major[n_out], minor[n_out] = key, mask, major_t, time
+                n_out += 1
+        col0 = 0
+    return n_out, table.shape[0], 0
