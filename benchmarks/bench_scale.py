@@ -100,7 +100,7 @@ def main() -> None:
             runs = []
             for r in range(args.rounds):
                 work = Path(args.work_root) / f"bunny_{resolution}_{method}"
-                if r > 0:
+                if r > 0 or args.again:  # cold: an interrupted first run (no --again) resumes instead
                     shutil.rmtree(work, ignore_errors=True)
                 runs.append(
                     run_config(resolution, method, work, Path(args.work_root) / f"stats_{resolution}_{method}.json")

@@ -26,8 +26,15 @@ SCENES = {
 }
 
 
-def parser(description: str, default_resolution: int) -> argparse.ArgumentParser:
+PAPER = json.loads((Path(__file__).with_name("paper_values.json")).read_text())
+
+
+def parser(description: str, default_resolution: int, methods: list[str] | None = None) -> argparse.ArgumentParser:
+    """The scripts' common options; ``methods``: the table's columns, of which ``--methods``
+    picks some (to leave out a column that would not finish at a high resolution)."""
     ap = argparse.ArgumentParser(description=description)
+    if methods is not None:
+        ap.add_argument("--methods", nargs="+", default=methods, choices=methods, help="columns to compute")
     ap.add_argument(
         "scenes",
         nargs="*",
@@ -125,3 +132,34 @@ def count_methods(svdag, methods: list[str], verify: bool = True) -> dict:
             assert tsvdag.decode(built).equals(voxels), method
         counts[method] = built.level_counts()
     return {"levels": counts, "total_items": {m: sum(c) for m, c in counts.items()}, "build_s": seconds}
+
+
+def paper_row(
+    table: str, scene: str, columns: list[str], base: str | None = None, absolute: tuple[str, ...] = ("svo",)
+) -> list[str] | None:
+    """The paper's values of ``scene`` for ``columns`` (paper_values.json: millions), formatted
+    like ours: with the percentage relative to ``base`` except in the ``absolute`` columns; None
+    where the paper's row is not typed in."""
+    row = PAPER[table]["rows"].get(scene)
+    if row is None:
+        return None
+    cells = []
+    for c in columns:
+        v = row.get(c)
+        if v is None:
+            cells.append("–")
+        elif base is None or c == base or c in absolute or row.get(base) is None:
+            cells.append(f"{v:,.1f}M")
+        else:
+            cells.append(f"{v:,.1f}M ({pct(v, row[base])})")
+    return cells
+
+
+def paper_findings(table: str, labels: dict[str, str]) -> str:
+    """One sentence: the paper's ranges for ``table`` (paper_values.json)."""
+    entry = PAPER[table]
+    parts = []
+    for key, (lo, hi) in entry["findings"].items():
+        name = key.removesuffix("_percent")
+        parts.append(f"{labels.get(name, name.replace('_vs_', ' vs '))} {lo:+g}…{hi:+g} %")
+    return f"The paper at {entry['resolution']}³ ({entry['unit']}): " + ", ".join(parts) + "."

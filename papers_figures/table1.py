@@ -11,27 +11,31 @@ all 8! at 64k³; the brute force over 8! limits this table to moderate resolutio
 
 from __future__ import annotations
 
-from _common import count_methods, load, parser, pct, resolve, verifying, write
+from _common import count_methods, load, paper_findings, parser, pct, resolve, verifying, write
 
 METHODS = ["svdag", "S", "A", "SA", "all"]
 LABELS = {"svdag": "SVDAG", "S": "S", "A": "A", "SA": "S+A", "all": "all 8!"}
 
 
 def main() -> None:
-    args = parser("Table 1: transform subsets vs all 8! permutations", 512).parse_args()
+    args = parser("Table 1: transform subsets vs all 8! permutations", 512, METHODS).parse_args()
     scenes, resolution = resolve(args)
+    methods = [m for m in METHODS if m in args.methods]
+    base = "all" if "all" in methods else "SA" if "SA" in methods else methods[-1]
     rows, raw = [], {}
     for scene in scenes:
         label, svdag, voxels, _ = load(scene, resolution, args)
-        stats = count_methods(svdag, METHODS, verifying(args, svdag.resolution))
+        verify = verifying(args, svdag.resolution)
+        stats = count_methods(svdag, methods, verify)
         total = stats["total_items"]
-        rows.append([label, svdag.resolution] + [f"{total[m]:,} ({pct(total[m], total['all'])})" for m in METHODS])
-        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats}
-    header = ["scene", "resolution"] + [LABELS[m] for m in METHODS]
-    notes = "Nodes + leaves, root included; in brackets relative to all 8! permutations."
-    write(
-        args.out, "table1", header, rows, {"scenes": scenes, "resolution": resolution, "methods": METHODS}, raw, notes
+        rows.append([label, svdag.resolution] + [f"{total[m]:,} ({pct(total[m], total[base])})" for m in methods])
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats, "verified": verify}
+    header = ["scene", "resolution"] + [LABELS[m] for m in methods]
+    notes = f"Nodes + leaves, root included; in brackets relative to {LABELS[base]}. " + paper_findings(
+        "table1", {"SA_vs_all": "S+A vs all 8!"}
     )
+    config = {"scenes": scenes, "resolution": resolution, "methods": methods, "relative_to": base}
+    write(args.out, "table1", header, rows, config, raw, notes)
 
 
 if __name__ == "__main__":

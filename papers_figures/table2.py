@@ -12,7 +12,7 @@ A +1…+6 %, S+A −16…−22 %, S+A+T −27…−50 %.
 
 from __future__ import annotations
 
-from _common import count_methods, load, parser, pct, resolve, verifying, write
+from _common import PAPER, count_methods, load, paper_findings, paper_row, parser, pct, resolve, verifying, write
 
 METHODS = ["svdag", "ssvdag-original", "ssvdag", "S", "A", "SA", "SA+T"]
 LABELS = {
@@ -28,24 +28,31 @@ BASE = "ssvdag-original"
 
 
 def main() -> None:
-    args = parser("Table 2: nodes + leaves per method relative to SSVDAG", 1024).parse_args()
+    args = parser("Table 2: nodes + leaves per method relative to SSVDAG", 1024, METHODS).parse_args()
     scenes, resolution = resolve(args)
+    methods = [m for m in METHODS if m in args.methods or m == BASE]
     rows, raw = [], {}
     for scene in scenes:
-        label, svdag, voxels, _ = load(scene, resolution, args)
-        stats = count_methods(svdag, METHODS, verifying(args, svdag.resolution))
+        label, svdag, voxels, counts = load(scene, resolution, args)
+        verify = verifying(args, svdag.resolution)
+        stats = count_methods(svdag, methods, verify)
         total = stats["total_items"]
-        cells = [f"{total[m]:,}" if m == BASE else f"{total[m]:,} ({pct(total[m], total[BASE])})" for m in METHODS]
-        rows.append([label, svdag.resolution, f"{voxels:,}"] + cells)
-        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats}
-    header = ["scene", "resolution", "voxels"] + [LABELS[m] for m in METHODS]
+        cells = [f"{total[m]:,}" if m == BASE else f"{total[m]:,} ({pct(total[m], total[BASE])})" for m in methods]
+        rows.append([label, svdag.resolution, f"{sum(counts.svo_levels):,}"] + cells)
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, "svo_items": sum(counts.svo_levels)}
+        raw[label] |= {**stats, "verified": verify}
+        paper = paper_row("table2", label, ["svo"] + methods, BASE)
+        if paper is not None:
+            rows.append([f"{label} (paper)", PAPER["table2"]["resolution"]] + paper)
+            raw[label]["paper"] = PAPER["table2"]["rows"][label]
+    header = ["scene", "resolution", "SVO"] + [LABELS[m] for m in methods]
     notes = (
-        "Nodes + leaves, root included; in brackets relative to SSVDAG (original invariance). S+A+T: translations"
-        " at levels 2..4. Every structure verified."
+        "Nodes + leaves, root included (SVO: its nodes and leaves); in brackets relative to SSVDAG (original"
+        " invariance). S+A+T: translations at levels 2..4. Rows marked (paper): the paper's values in millions"
+        " (paper_values.json). " + paper_findings("table2", LABELS)
     )
-    write(
-        args.out, "table2", header, rows, {"scenes": scenes, "resolution": resolution, "methods": METHODS}, raw, notes
-    )
+    config = {"scenes": scenes, "resolution": resolution, "methods": methods}
+    write(args.out, "table2", header, rows, config, raw, notes)
 
 
 if __name__ == "__main__":

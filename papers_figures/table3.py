@@ -20,9 +20,7 @@ CONFIGS = ["base", "tables", "tables+huffman"]
 
 
 def main() -> None:
-    ap = parser("Table 3: encoding configurations", 1024)
-    ap.add_argument("--methods", nargs="+", default=METHODS)
-    args = ap.parse_args()
+    args = parser("Table 3: encoding configurations", 1024, METHODS).parse_args()
     scenes, resolution = resolve(args)
     rows, raw = [], {}
     for scene in scenes:

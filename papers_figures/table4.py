@@ -11,48 +11,39 @@ SSVDAG at 64k³; at the small resolutions here translations can cost more than t
 
 from __future__ import annotations
 
-from _common import load, parser, pct, resolve, write
+from _common import load, paper_findings, parser, pct, resolve, write
 
 import tsvdag
 from tsvdag.encoding import encode
 from tsvdag.stats import structure_stats
 
+METHODS = ["SA", "SA+T"]  # the columns of ours; SVO, SVDAG32 and SSVDAG are always there
+COLUMNS = ["svo", "svdag32", "ssvdag", "SA", "SA+T"]
+
 
 def main() -> None:
-    args = parser("Table 4: bytes per format relative to SSVDAG", 1024).parse_args()
+    args = parser("Table 4: bytes per format relative to SSVDAG", 1024, METHODS).parse_args()
     scenes, resolution = resolve(args)
     rows, raw = [], {}
     for scene in scenes:
         label, svdag, voxels, counts = load(scene, resolution, args)
         base = structure_stats(counts, svdag)["size_bytes"]
         ssvdag = encode(tsvdag.build_dag(svdag, "ssvdag-original"), "ssvdag").size_bytes
-        sa = tsvdag.build_dag(svdag, "SA")
-        ours = {c: encode(sa, c).size_bytes for c in ("base", "tables+huffman")}
-        sat = tsvdag.build_dag(svdag, "SA+T", translation_level=4)
-        ours_t = {c: encode(sat, c).size_bytes for c in ("base", "tables+huffman")}
-        sizes = {
-            "svo": base["svo"],
-            "svdag32": base["svdag32"],
-            "ssvdag": ssvdag,
-            "SA": min(ours.values()),
-            "SA+T": min(ours_t.values()),
-        }
-        rows.append(
-            [label, svdag.resolution]
-            + [
-                f"{sizes[k]:,}" if k == "ssvdag" else f"{sizes[k]:,} ({pct(sizes[k], ssvdag)})"
-                for k in ("svo", "svdag32", "ssvdag", "SA", "SA+T")
-            ]
-        )
-        raw[label] = {
-            "resolution": svdag.resolution,
-            "num_voxels": voxels,
-            "size_bytes": sizes,
-            "SA_configs": ours,
-            "SA+T_configs": ours_t,
-        }
+        sizes = {"svo": base["svo"], "svdag32": base["svdag32"], "ssvdag": ssvdag}
+        configs = {}
+        for method in args.methods:
+            built = tsvdag.build_dag(svdag, method, translation_level=4)
+            configs[method] = {c: encode(built, c).size_bytes for c in ("base", "tables+huffman")}
+            sizes[method] = min(configs[method].values())
+        cells = [f"{sizes[k]:,} ({pct(sizes[k], ssvdag)})" if k in sizes else "–" for k in COLUMNS]
+        cells[COLUMNS.index("ssvdag")] = f"{ssvdag:,}"
+        rows.append([label, svdag.resolution] + cells)
+        raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, "size_bytes": sizes}
+        raw[label] |= {f"{m}_configs": configs[m] for m in args.methods}
     header = ["scene", "resolution", "SVO", "SVDAG32", "SSVDAG", "S+A (ours)", "S+A+T (ours)"]
-    notes = "Bytes; in brackets relative to SSVDAG (Villanueva's encoding of the original SSVDAG)."
+    notes = "Bytes; in brackets relative to SSVDAG (Villanueva's encoding of the original SSVDAG). " + paper_findings(
+        "table4", {"SA+T": "S+A+T"}
+    )
     write(args.out, "table4", header, rows, {"scenes": scenes, "resolution": resolution}, raw, notes)
 
 

@@ -64,3 +64,30 @@ def test_render_meshes_writes_png_and_json(tmp_path):
     assert image.shape == (24, 32, 3) and 0 < image.mean() < 1  # the model on a white page
     data = json.loads((tmp_path / "render_meshes.json").read_text())
     assert data["config"]["spp"] == 2 and data["raw"]["gyroid"]["resolution"] == 32
+
+
+BUNNY = ROOT.parent / "shared" / "data" / "meshes" / "stanford_bunny_zipper.ply"
+
+
+@pytest.mark.skipif(not BUNNY.exists(), reason="needs ../shared/data/meshes")
+def test_table2_prints_the_papers_row_beside_ours_and_drops_columns(tmp_path):
+    _run("table2.py", "bunny", "--resolution", "32", "--methods", "svdag", "SA", "--out", str(tmp_path))
+    data = json.loads((tmp_path / "table2.json").read_text())
+    assert data["config"]["methods"] == ["svdag", "ssvdag-original", "SA"]  # the baseline always stays
+    assert data["header"] == ["scene", "resolution", "SVO", "SVDAG", "SSVDAG", "S+A"]
+    ours, paper = data["rows"]
+    assert ours[0] == "bunny" and paper[:2] == ["bunny (paper)", 65536]
+    # the paper's bunny row, relative to its SSVDAG as ours is: 75.0 / 58.0 - 1 = +29.3 %
+    assert paper[2:] == ["1,267.2M", "75.0M (+29.3%)", "58.0M", "45.0M (-22.4%)"]
+    raw = data["raw"]["bunny"]
+    assert int(ours[2].replace(",", "")) == raw["svo_items"] > sum(raw["levels"]["svdag"])
+    md = (tmp_path / "table2.md").read_text()
+    assert "The paper at 65536³" in md and "S+A -22…-16 %" in md
+
+
+def test_table1_is_relative_to_sa_without_all(tmp_path):
+    _run("table1.py", "gyroid", "--resolution", "32", "--methods", "svdag", "SA", "--out", str(tmp_path))
+    data = json.loads((tmp_path / "table1.json").read_text())
+    assert data["config"]["relative_to"] == "SA" and data["header"][2:] == ["SVDAG", "S+A"]
+    assert data["rows"][0][3].endswith("(+0.0%)")
+    assert "S+A vs all 8! +0.2…+3.6 %" in (tmp_path / "table1.md").read_text()
