@@ -92,20 +92,23 @@ def rebase_to_first(group, canon: LevelCanon) -> LevelCanon:
     """
     if canon.first.shape[0] == 0:
         return canon
-    table, inv = group.table, group.inverse
+    table, inv, order = group.table, group.inverse, group.order
     t_first = canon.transform[canon.first]
     transform = table[canon.transform, inv[t_first[canon.item]]].astype(np.int32)
-    old = canon.stabs[canon.stab_id]  # (m, |G|) masks of Stab(K)
-    h = np.arange(group.order)
-    conj = table[table[t_first[:, None], h[None, :]], inv[t_first][:, None]]  # T_f∘h∘T_f⁻¹
-    masks = np.zeros_like(old)
-    np.put_along_axis(masks, conj, old, axis=1)
-    stab_first, stab_id = _distinct_masks(masks)
+    # Stab(x_f) depends only on (Stab(K), T_f): conjugate once per distinct pair (a level has
+    # few), not per item, whose (m, |G|) index arrays would dwarf the level itself
+    pairs, pair_of = np.unique(canon.stab_id.astype(np.int64) * order + t_first, return_inverse=True)
+    t_pair = pairs % order
+    h = np.arange(order)
+    conj = table[table[t_pair[:, None], h[None, :]], inv[t_pair][:, None]]  # T_f∘h∘T_f⁻¹
+    masks = np.zeros((pairs.shape[0], order), bool)
+    np.put_along_axis(masks, conj, canon.stabs[pairs // order], axis=1)
+    stab_first, stab_of_pair = _distinct_masks(masks)
     return LevelCanon(
         item=canon.item,
         canon=canon.canon,
         transform=transform,
-        stab_id=stab_id.astype(np.int32).ravel(),
+        stab_id=stab_of_pair[pair_of.ravel()].astype(np.int32),
         stabs=masks[stab_first],
         first=canon.first,
     )
@@ -136,20 +139,32 @@ def empty_level(group, width: int, dtype) -> LevelCanon:
 
 
 def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray) -> LevelCanon:
-    """Number canonical forms (rows of any dtype) and collect their stabilizers."""
+    """Number canonical forms (rows of any dtype) and collect their stabilizers; ``alive``: the
+    elements reaching each row's minimum, bool (n, |G|) or packed by :func:`pack_alive`."""
     rows = np.ascontiguousarray(canon_rows)
     packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
     _, first, item = np.unique(packed, return_index=True, return_inverse=True)
-    stab = _stabilizers(group, alive[first], g_star[first])
-    stab_first, stab_id = _distinct_masks(stab)
+    del packed
+    alive = alive if alive.dtype == np.uint8 else pack_alive(alive)
+    # Stab(K) depends only on (A, g*): computed once per distinct pair (a level has few)
+    pair_rows = np.concatenate([alive[first], g_star[first].astype(np.int32)[:, None].view(np.uint8)], axis=1)
+    pairs, pair_of = np.unique(pair_rows, axis=0, return_inverse=True)
+    pair_alive = np.unpackbits(pairs[:, :-4], axis=1, count=group.order).astype(bool)
+    stab = _stabilizers(group, pair_alive, pairs[:, -4:].copy().view(np.int32).ravel())
+    stab_first, stab_of_pair = _distinct_masks(stab)
     return LevelCanon(
         item=item.astype(np.int32).ravel(),
         canon=rows[first],
         transform=group.inverse[g_star].astype(np.int32),
-        stab_id=stab_id.astype(np.int32).ravel(),
+        stab_id=stab_of_pair[pair_of.ravel()].astype(np.int32),
         stabs=stab[stab_first],
         first=first.astype(np.int64),
     )
+
+
+def pack_alive(alive: np.ndarray) -> np.ndarray:
+    """bool (n, |G|) element masks as bits, uint8 (n, ceil(|G| / 8)): 8x less to hold per node."""
+    return np.packbits(alive, axis=1)
 
 
 def canonicalise_leaves(group, leaves: np.ndarray) -> LevelCanon:
@@ -230,10 +245,10 @@ def canonicalise_nodes(
     chunk = _chunk_rows(order)
     rows = np.empty((n, 16), np.int32)
     g_star = np.empty(n, np.int32)
-    alive = np.empty((n, order), bool)
+    alive = np.empty((n, (order + 7) // 8), np.uint8)
     for start in range(0, n, chunk):
         part = slice(start, min(start + chunk, n))
         c, t, gs, al = _canonical_chunk(child_item[part], child_transform[part], child_stab[part], rep_of, src, order)
         rows[part, 0::2], rows[part, 1::2] = c, t
-        g_star[part], alive[part] = gs, al
+        g_star[part], alive[part] = gs, pack_alive(al)
     return _finish(group, rows, g_star, alive)

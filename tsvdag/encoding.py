@@ -57,7 +57,7 @@ class Pointers:
     """A structure to encode, as cube-transform pointers.
 
     leaves: uint64 (n_2,); child_item: per level 3..N int32 (n_L, 8) (EMPTY = -1);
-    child_tid: per level int64 (n_L, 8) transform ids (cube ids sym | perm<<3, or Lehmer ranks
+    child_tid: per level uint16 (n_L, 8) transform ids (cube ids sym | perm<<3, or Lehmer ranks
     when ``format.perm8``), 0 where none; ``format``: the transform types the pointers carry
     (its config is set per encoding); root_tid: the root's id.
     """
@@ -84,7 +84,7 @@ def _leaf_bytes(leaves: np.ndarray) -> np.ndarray:
 def pointers_of(structure) -> Pointers:
     """Adapt an SVDAG or a TransformDAG over a group of cube transforms."""
     if isinstance(structure, SVDAG):
-        zeros = tuple(np.zeros(n.shape, np.int64) for n in structure.nodes)
+        zeros = tuple(np.zeros(n.shape, np.uint16) for n in structure.nodes)
         return Pointers(
             structure.resolution,
             structure.leaves,
@@ -100,7 +100,7 @@ def pointers_of(structure) -> Pointers:
             f"the 16-bit encoding stores cube transforms or octant permutations; group {group.name!r} "
             f"of order {group.order} is neither"
         )
-    ids = group.ids.astype(np.int64)
+    ids = group.ids.astype(np.uint16)  # cube ids < 48, Lehmer ranks < 8!: uint16 keeps the pointers small
     tids = tuple(
         np.where(c == EMPTY, 0, ids[t]) for c, t in zip(structure.child_item, structure.child_transform, strict=True)
     )
@@ -139,7 +139,7 @@ def _perm8_pointers(structure) -> Pointers:
     """Pointers of a DAG over octant permutations (ids = Lehmer ranks, 16 bits). The root is
     stored already transformed so that the root id is always the identity."""
     group = structure.group
-    ranks = group.ids.astype(np.int64)
+    ranks = group.ids.astype(np.uint16)
     items = list(structure.child_item)
     trans = [np.asarray(t, np.int64) for t in structure.child_transform]
     leaves = structure.leaves
@@ -317,7 +317,7 @@ def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarr
     tids = p.child_tid[li][order]
     slot_node, slot = np.nonzero(rows != EMPTY)
     index = child_index[rows[slot_node, slot]]
-    tid = tids[slot_node, slot]
+    tid = tids[slot_node, slot].astype(np.int64)
     off = p.translation[li][order][slot_node, slot] if p.translation is not None else None
     lt = p.child_translation_level(li)
     lengths = np.zeros(0, np.int64)

@@ -112,11 +112,11 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
     items, transforms = [], []
     for rows in svdag.nodes:
         reps = cosets(canon)
-        empty = rows == EMPTY
-        safe = np.where(empty, -1, rows)  # -1 reads the zero padding: a level may have no items
-        c_item = np.where(empty, EMPTY, np.append(canon.item, 0)[safe]).astype(np.int32)
-        c_stab = np.where(empty, 0, np.append(canon.stab_id, 0)[np.where(empty, -1, c_item)]).astype(np.int32)
-        c_t = np.where(empty, 0, reps[c_stab, np.append(canon.transform, 0)[safe]]).astype(np.int32)
+        # an EMPTY (-1) child reads the value appended to each array: EMPTY, stabilizer 0,
+        # transform 0 (identity, which every coset table maps to itself): no masks to hold
+        c_item = np.append(canon.item, EMPTY).astype(np.int32)[rows]
+        c_stab = np.append(canon.stab_id, 0).astype(np.int32)[c_item]
+        c_t = reps[c_stab, np.append(canon.transform, 0)[rows]].astype(np.int32)
         canon = nodes_fn(group, c_item, c_t, c_stab, reps)
         if keep_first:
             canon = canonical.rebase_to_first(group, canon)
