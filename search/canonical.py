@@ -162,6 +162,39 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
     )
 
 
+def merge_chunks(group, parts: list[LevelCanon]) -> LevelCanon:
+    """The canonical forms of a level canonicalised in consecutive chunks of its items (``parts``
+    in input order, each from :func:`canonicalise_nodes`): equal, array for array, to
+    canonicalising the whole level at once. The distinct forms of all chunks are uniqued again
+    (np.unique numbers a set the same way however it is gathered), the first occurrence of a
+    form lies in the first chunk holding it, and a form's stabilizer is the same in every
+    chunk, so only the chunks' forms, not every item's, meet in memory at once."""
+    if len(parts) == 1:
+        return parts[0]
+    rows = np.concatenate([p.canon for p in parts])
+    packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first_u, inverse = np.unique(packed, return_index=True, return_inverse=True)
+    del packed
+    inverse = inverse.astype(np.int32).ravel()
+    sizes = np.cumsum([0] + [p.count for p in parts])
+    starts = np.cumsum([0] + [p.item.shape[0] for p in parts])
+    item = np.concatenate([inverse[a + p.item] for a, p in zip(sizes[:-1], parts, strict=True)])
+    first = np.concatenate([p.first + b for b, p in zip(starts[:-1], parts, strict=True)])[first_u]
+    # the chunks' distinct stabilizers, numbered over the level as _finish numbers them
+    masks = np.concatenate([p.stabs for p in parts])
+    stab_first, stab_of_mask = _distinct_masks(masks)
+    mask_starts = np.cumsum([0] + [p.stabs.shape[0] for p in parts])
+    stab_id = np.concatenate([stab_of_mask[m + p.stab_id] for m, p in zip(mask_starts[:-1], parts, strict=True)])
+    return LevelCanon(
+        item=item,
+        canon=rows[first_u],
+        transform=np.concatenate([p.transform for p in parts]),
+        stab_id=stab_id[first_u].astype(np.int32),
+        stabs=masks[stab_first],
+        first=first.astype(np.int64),
+    )
+
+
 def pack_alive(alive: np.ndarray) -> np.ndarray:
     """bool (n, |G|) element masks as bits, uint8 (n, ceil(|G| / 8)): 8x less to hold per node."""
     return np.packbits(alive, axis=1)

@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from _grids import shifted_copies_grid
 
 from groups import PermutationGroup, named_group
 from search.transform_ops import transform_leaves
@@ -108,3 +109,26 @@ def test_unsupported_groups_are_refused(bricks):
     assert s7.order == 5040
     with pytest.raises(TsvdagInputError, match="groups of order 5040 are not supported"):
         build_transform_dag(bricks, s7)
+
+
+@pytest.mark.parametrize("name", ["S", "A", "SA"])
+@pytest.mark.parametrize("chunk", [1, 5, 64])
+def test_a_level_in_chunks_is_the_level_at_once(monkeypatch, name, chunk):
+    """Canonicalising each node level in chunks of `chunk` nodes (canonical.merge_chunks) gives
+    the same structure, array for array, as the whole level at once."""
+    from tsvdag import transform_dag
+
+    svdag = build_svdag(Bricks.from_dense(shifted_copies_grid(64, 5)))
+    group = named_group(name)
+    whole = build_transform_dag(svdag, group)
+    monkeypatch.setattr(transform_dag, "LEVEL_CHUNK", chunk)
+    chunked = build_transform_dag(svdag, group)
+    assert max(n.shape[0] for n in svdag.nodes) > 4 * chunk or chunk == 64  # several chunks per level
+    for field in ("leaves", "child_item", "child_transform", "source_index", "class_of"):
+        a, b = getattr(whole, field), getattr(chunked, field)
+        a, b = (a,) if isinstance(a, np.ndarray) else a, (b,) if isinstance(b, np.ndarray) else b
+        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True)), field
+    for x, y in zip(whole.stabilizers, chunked.stabilizers, strict=True):
+        assert np.array_equal(x.ids, y.ids) and len(x.sets) == len(y.sets)
+        assert all(np.array_equal(p, q) for p, q in zip(x.sets, y.sets, strict=True))
+    assert whole.root_transform == chunked.root_transform

@@ -112,17 +112,16 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
     items, transforms = [], []
     for rows in svdag.nodes:
         reps = cosets(canon)
-        # an EMPTY (-1) child reads the value appended to each array: EMPTY, stabilizer 0,
-        # transform 0 (identity, which every coset table maps to itself): no masks to hold
-        c_item = np.append(canon.item, EMPTY).astype(np.int32)[rows]
-        c_stab = np.append(canon.stab_id, 0).astype(np.int32)[c_item]
-        c_t = reps[c_stab, np.append(canon.transform, 0)[rows]].astype(np.int32)
-        canon = nodes_fn(group, c_item, c_t, c_stab, reps)
-        if keep_first:
-            canon = canonical.rebase_to_first(group, canon)
-            items.append(c_item[canon.first])
-            transforms.append(c_t[canon.first])
+        children = _Children(canon, reps)
+        if keep_first:  # in chunks of nodes: a level's temporaries stay a chunk's (canonical.merge_chunks)
+            chunks = [rows[a : a + LEVEL_CHUNK] for a in range(0, len(rows), LEVEL_CHUNK)] or [rows]
+            parts = [nodes_fn(group, *children(r), reps) for r in chunks]
+            canon = canonical.rebase_to_first(group, canonical.merge_chunks(group, parts))
+            c_item, c_t, _ = children(rows[canon.first])
+            items.append(c_item)
+            transforms.append(c_t)
         else:
+            canon = nodes_fn(group, *children(rows), reps)
             items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
             transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
         stabilizers.append(canon.stabilizers())
@@ -141,6 +140,27 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
         tuple(sources) if keep_first else None,
         tuple(classes),
     )
+
+
+LEVEL_CHUNK = 1 << 21  # nodes canonicalised at once (~1 GiB of temporaries for S+A)
+
+
+class _Children:
+    """The canonical pointers of nodes' children: (item, stored transform, stabilizer class),
+    int32 (n, 8) each, from the child level's canonical forms and coset table ``reps``."""
+
+    def __init__(self, canon, reps: np.ndarray):
+        # an EMPTY (-1) child reads the value appended to each array: EMPTY, stabilizer 0,
+        # transform 0 (identity, which every coset table maps to itself): no masks to hold
+        self.item = np.append(canon.item, EMPTY).astype(np.int32)
+        self.stab = np.append(canon.stab_id, 0).astype(np.int32)
+        self.transform = np.append(canon.transform, 0)
+        self.reps = reps
+
+    def __call__(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        c_item = self.item[rows]
+        c_stab = self.stab[c_item]
+        return c_item, self.reps[c_stab, self.transform[rows]].astype(np.int32), c_stab
 
 
 def expand_transform_dag(dag: TransformDAG) -> Bricks:
