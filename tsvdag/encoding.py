@@ -33,6 +33,7 @@ Size = 2·words + 8·leaves + 8·table entries.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,7 @@ from tsvdag.errors import TsvdagInputError
 from tsvdag.huffman import canonical_codes, code_lengths
 from tsvdag.pointer_format import CONFIGS, MAX_ONE_WORD_TABLE, MAX_WORDS, PointerFormat
 
-__all__ = ["CONFIGS", "Encoded", "EncodedLevel", "Pointers", "encode", "encode_many", "pointers_of"]
+__all__ = ["CONFIGS", "Encoded", "EncodedLevel", "Pointers", "encode", "encode_each", "encode_many", "pointers_of"]
 
 HUFFMAN_LIMIT = 16
 TABLE_ENTRY_WORDS = 4
@@ -272,13 +273,18 @@ def encode(structure, config: str = "base", progress: bool = False) -> Encoded:
 def encode_many(structure, configs, progress: bool = False) -> dict[str, Encoded]:
     """:func:`encode` in each of ``configs``, sharing the work they have in common: the pointers
     and the reference-count order (a sequential sort, the costliest step) are computed once."""
+    return dict(encode_each(structure, configs, progress))
+
+
+def encode_each(structure, configs, progress: bool = False) -> Iterator[tuple[str, Encoded]]:
+    """(config, :func:`encode` in it) for each of ``configs``, one at a time, sharing the work of
+    :func:`encode_many`: a caller that keeps only sizes holds one encoding at once."""
     for config in configs:
         if config not in CONFIGS:
             raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
     p = pointers_of(structure)
     for config in configs:
         _check_config(p, config)
-    out = {}
     with level_bar(progress, len(configs) * len(p.child_item) + 1, f"encode {'/'.join(configs)}") as bar:
         leaf_order, orders = reference_order(p)
         bar.update()  # the reference-count order costs about one level
@@ -291,10 +297,11 @@ def encode_many(structure, configs, progress: bool = False) -> dict[str, Encoded
                 child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
                 child_index[order] = levels[-1].node_offsets
                 bar.update()
-            out[config] = Encoded(
-                p.resolution, p.format.with_config(config), p.root_tid, p.leaves[leaf_order], tuple(levels)
+            yield (
+                config,
+                Encoded(p.resolution, p.format.with_config(config), p.root_tid, p.leaves[leaf_order], tuple(levels)),
             )
-    return out
+            del levels
 
 
 def _check_config(p: Pointers, config: str) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from tsvdag.bricks import Bricks, root_level
 from tsvdag.dag import SVDAG, build_svdag
-from tsvdag.encoding import encode_many
+from tsvdag.encoding import encode_each
 from tsvdag.errors import TsvdagInputError
 from tsvdag.methods import GROUP_METHODS
 from tsvdag.transform_dag import TransformDAG
@@ -141,9 +141,12 @@ def _size_key(config: str) -> str:
 
 def _sizes(structure, configs: list[str], progress: bool, known: dict[str, int]) -> dict[str, int]:
     """Encoded bytes of ``structure`` per encoding in ``configs``, ``known`` ones reused."""
+    sizes = dict(known)
     missing = [c for c in configs if c not in known]
-    encoded = encode_many(structure, missing, progress) if missing else {}
-    return {c: known[c] if c in known else encoded[c].size_bytes for c in configs}
+    for config, enc in encode_each(structure, missing, progress) if missing else ():
+        sizes[config] = enc.size_bytes
+        del enc  # one encoding alive at a time
+    return {c: sizes[c] for c in configs}
 
 
 def method_stats(structure: SVDAG | TransformDAG) -> dict:

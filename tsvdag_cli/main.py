@@ -23,7 +23,7 @@ from render.devices import configure_cpu
 from tsvdag import compile_cache
 from tsvdag.dag import build_svdag, expand
 from tsvdag.decoding import decode_encoded
-from tsvdag.encoding import encode_many
+from tsvdag.encoding import encode_each
 from tsvdag.errors import TsvdagInputError
 from tsvdag.fileformat import read_tsvdag, write_tsvdag
 from tsvdag.inputs import load_input
@@ -265,9 +265,13 @@ def _encode(args) -> None:
     tb, svdag, structure = _load_and_build(args, args.method, group, timings)
     voxels = tb.bricks if tb.bricks is not None else expand(svdag)  # see _build: the tiled SVDAG is exact
     t0 = time.perf_counter()
-    # one reference-count order serves the file's encoding and the size table's (encode_many)
-    encoded = encode_many(structure, list(dict.fromkeys([args.encoding, *size_configs(structure)])), progress)
-    enc = encoded[args.encoding]
+    # one reference-count order serves the file's encoding and the size table's (encode_each)
+    known, enc = {}, None
+    for config, e in encode_each(structure, list(dict.fromkeys([args.encoding, *size_configs(structure)])), progress):
+        known[config] = e.size_bytes
+        if config == args.encoding:
+            enc = e
+        del e  # only the file's encoding stays alive
     timings["encode"] = time.perf_counter() - t0
     order = getattr(getattr(structure, "group", None), "order", 1)
     write_tsvdag(args.out, enc, method="group" if group is not None else args.method, group_order=order)
@@ -278,7 +282,7 @@ def _encode(args) -> None:
         raise RuntimeError("encoded structure does not decode to the input voxels")  # a bug, not bad input
     t0 = time.perf_counter()
     sizes = structure_stats(VoxelCounts(svdag.resolution, tb.num_voxels, tb.svo_levels), svdag)["size_bytes"]
-    sizes.update(encoded_sizes(structure, progress, known={c: e.size_bytes for c, e in encoded.items()}))
+    sizes.update(encoded_sizes(structure, progress, known=known))
     sizes["encoded"] = enc.size_bytes
     timings["sizes"] = time.perf_counter() - t0
     stats = {
