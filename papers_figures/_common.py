@@ -127,7 +127,10 @@ def count_methods(svdag, methods: list[str], verify: bool = True) -> dict:
     counts, seconds = {}, {}
     voxels = tsvdag.expand(svdag) if verify else None
     for method in methods:
-        built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
+        if method == "svdag":  # the input itself (build_dag would rebuild it from its voxels)
+            built, seconds[method] = svdag, 0.0
+        else:
+            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
         if verify:
             assert tsvdag.decode(built).equals(voxels), method
         counts[method] = built.level_counts()

@@ -107,3 +107,21 @@ def test_empty_grids_every_method_and_config(res):
             enc = encode(built, config)
             assert decode_encoded(enc).equals(bricks), (method, config)
             assert not query(enc, np.array([[0, 0, 0], [res - 1] * 3]), batch=64).any()
+
+
+@pytest.mark.parametrize("method", ["svdag", "S", "SA"])
+def test_levels_laid_out_in_blocks_are_the_same_words(monkeypatch, method):
+    """_emit writes a level in blocks of whole nodes (EMIT_POINTERS pointers); blocks of 7 give
+    the same words and offsets as one block, in every config."""
+    from tsvdag import encoding
+
+    v, f = make_scene("gyroid")
+    svdag = build_svdag(voxelize_mesh(v, f, 64))
+    structure = svdag if method == "svdag" else build_dag(svdag, method)
+    whole = {c: encode(structure, c) for c in CONFIGS_OF[method]}
+    monkeypatch.setattr(encoding, "EMIT_POINTERS", 7)
+    for config, enc in whole.items():
+        blocks = encode(structure, config)
+        assert len(blocks.levels) == len(enc.levels)
+        for a, b in zip(enc.levels, blocks.levels, strict=True):
+            assert np.array_equal(a.words, b.words) and np.array_equal(a.node_offsets, b.node_offsets)

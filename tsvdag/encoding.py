@@ -242,6 +242,7 @@ class Encoded:
         return 2 * words + 8 * int(self.leaves.shape[0]) + 8 * entries
 
 
+EMIT_POINTERS = 1 << 22  # pointers laid out at once (_emit)
 _KEY_BITS = 31  # distinct-pointer key = index << 31 | transform id (16 bits) | 3 x 5 offset bits
 
 
@@ -321,10 +322,10 @@ def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarr
     children numbered by ``child_index`` (int64 (n_child,): word offset or leaf index, -1 if
     dropped)."""
     rows = p.child_item[li][order]
-    tids = p.child_tid[li][order]
     slot_node, slot = np.nonzero(rows != EMPTY)
     index = child_index[rows[slot_node, slot]]
-    tid = tids[slot_node, slot].astype(np.int64)
+    del rows
+    tid = p.child_tid[li][order][slot_node, slot].astype(np.int64)
     off = p.translation[li][order][slot_node, slot] if p.translation is not None else None
     lt = p.child_translation_level(li)
     lengths = np.zeros(0, np.int64)
@@ -333,26 +334,29 @@ def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarr
     if config == "svdag32" and li > 0:  # Kämpe et al.: offsets count uint32s
         index = index // 2
     if config in ("tables", "tables+huffman"):
-        value, nwords, table, lengths = _tabled(index, tid, off, fmt, lt)
+        # distinct pointers of the level by (index, transform, offset), counted over slots
+        key = (index << _KEY_BITS) | _transform_key(tid, off)
+        del index, tid  # the key holds them: the level's largest temporaries go before the sort
+        value, nwords, table, lengths = _tabled(key, off is not None, fmt, lt)
     else:
         value = fmt.pack(index, tid, off, lt)
         nwords = fmt.stored_words(value)
     if nwords.size and nwords.max() > MAX_WORDS:
         raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
-    words, offsets = _emit(rows.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
+    words, offsets = _emit(order.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
     return EncodedLevel(words, offsets, table, lengths)
 
 
-def _tabled(index, tid, off, fmt: PointerFormat, lt: int):
+def _tabled(key, has_offsets: bool, fmt: PointerFormat, lt: int):
     """Pointer values of one level in ``tables`` or ``tables+huffman`` (§5.1, §5.2).
 
-    index, tid: int64 (k,) child index and cube id per pointer; off: int64 (k, 3) or None.
-    Returns value, nwords int64 (k,), the table uint64 (E,), Huffman code lengths int64 (K,)."""
-    # distinct pointers of the level by (index, transform, offset), counted over slots
-    key = (index << _KEY_BITS) | _transform_key(tid, off)
+    key: int64 (k,) each pointer as index << _KEY_BITS | :func:`_transform_key` (its offsets
+    if ``has_offsets``). Returns value, nwords int64 (k,), the table uint64 (E,), Huffman code
+    lengths int64 (K,)."""
     uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
+    del key
     u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
-    if off is not None:
+    if has_offsets:
         u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
     huffman = None
     lengths = np.zeros(0, np.int64)
@@ -380,19 +384,26 @@ def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -
 
     slot_node, slot: int (k,) node and octant of each pointer, node-major and slot-ascending
     (as np.nonzero gives them); value, nwords: int64 (k,). SVDAG32 headers are a 32-bit child
-    mask (two words) instead of the 2-bit codes."""
+    mask (two words) instead of the 2-bit codes. Written in blocks of whole nodes, about
+    EMIT_POINTERS pointers each, so the layout's temporaries stay a block's."""
     head = 2 if svdag32 else 1
     node_words = head + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
     offsets = (np.cumsum(node_words) - node_words).astype(np.int64)
     words = np.zeros(int(node_words.sum()), np.uint16)
-    header = np.zeros(n_nodes, np.int64)
-    np.add.at(header, slot_node, (1 << slot) if svdag32 else nwords << (2 * slot))
-    words[offsets] = header.astype(np.uint16)  # a child mask fits the first of the two words
-    # word position of each pointer: after its node's header and the node's earlier pointers
-    before = np.cumsum(nwords) - nwords
-    node_first = np.searchsorted(slot_node, slot_node)  # first pointer of the same node
-    start = offsets[slot_node] + head + before - before[node_first]
-    for k in range(3):
-        m = nwords > k
-        words[start[m] + k] = ((value[m] >> (16 * k)) & 0xFFFF).astype(np.uint16)
+    del node_words
+    k = slot_node.shape[0]
+    starts = np.unique(np.searchsorted(slot_node, slot_node[::EMIT_POINTERS]))  # a node's first pointer
+    for a, b in zip(starts, np.r_[starts[1:], k] if k else starts, strict=True):
+        node, octant, nw, val = slot_node[a:b], slot[a:b], nwords[a:b], value[a:b]
+        first = int(node[0])
+        local = node - first
+        header = np.bincount(local, weights=(1 << octant) if svdag32 else nw << (2 * octant))
+        # a child mask fits the first of the two words; nodes without pointers keep header 0
+        words[offsets[first : first + header.shape[0]]] = header.astype(np.uint16)
+        # word position of each pointer: after its node's header and the node's earlier pointers
+        before = np.cumsum(nw) - nw
+        start = offsets[node] + head + before - before[np.searchsorted(local, local)]
+        for w in range(3):
+            m = nw > w
+            words[start[m] + w] = ((val[m] >> (16 * w)) & 0xFFFF).astype(np.uint16)
     return words, offsets
