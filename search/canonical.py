@@ -17,6 +17,7 @@ starts in a fraction of a second and stays ~200 MiB smaller.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -168,10 +169,17 @@ def merge_chunks(group, parts: list[LevelCanon]) -> LevelCanon:
     canonicalising the whole level at once. The distinct forms of all chunks are uniqued again
     (np.unique numbers a set the same way however it is gathered), the first occurrence of a
     form lies in the first chunk holding it, and a form's stabilizer is the same in every
-    chunk, so only the chunks' forms, not every item's, meet in memory at once."""
+    chunk, so only the chunks' forms, not every item's, meet in memory at once. The parts'
+    forms are released as they are gathered (``parts`` is updated in place)."""
     if len(parts) == 1:
         return parts[0]
-    rows = np.concatenate([p.canon for p in parts])
+    width = parts[0].canon.shape[1]
+    rows = np.empty((sum(p.count for p in parts), width), parts[0].canon.dtype)
+    at = 0
+    for i, p in enumerate(parts):  # each part's forms are released as they are gathered
+        rows[at : at + p.count] = p.canon
+        at += p.count
+        parts[i] = dataclasses.replace(p, canon=p.canon[:0].copy())
     packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
     _, first_u, inverse = np.unique(packed, return_index=True, return_inverse=True)
     del packed

@@ -15,6 +15,7 @@ tools do; the other members point to it with a transform.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +118,9 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
             chunks = [rows[a : a + LEVEL_CHUNK] for a in range(0, len(rows), LEVEL_CHUNK)] or [rows]
             parts = [nodes_fn(group, *children(r), reps) for r in chunks]
             canon = canonical.rebase_to_first(group, canonical.merge_chunks(group, parts))
+            del parts
+            # the level's forms are not needed above it (its first members are stored)
+            canon = dataclasses.replace(canon, canon=canon.canon[:0].copy())
             c_item, c_t, _ = children(rows[canon.first])
             items.append(c_item)
             transforms.append(c_t)
