@@ -426,11 +426,26 @@ def build_svdag_tiled(
     )
 
 
+class _StoredArrays(Sequence):
+    """Arrays of a finished tile, read from its folder each time one is asked for: the merge
+    takes one level of every tile at a time, so no more than one level of all tiles is held."""
+
+    def __init__(self, folder: Path, names: list[str]):
+        self.folder, self.names = folder, names
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __getitem__(self, i):
+        return np.load(self.folder / f"{self.names[i]}.npy")
+
+
 def _read_tile(wd: Path, index: int, levels: int) -> TileDAG:
     folder = tile_folder(str(wd), index)
-    arrays = _load_arrays(folder, _level_names(levels))
-    times = tuple(_load_arrays(folder, _time_names(levels)))
-    return TileDAG(index, 1 << (levels + 2), arrays[0], tuple(arrays[1:]), times)
+    names = _level_names(levels)
+    leaves = np.load(folder / f"{names[0]}.npy", mmap_mode="r")
+    nodes, times = _StoredArrays(folder, names[1:]), _StoredArrays(folder, _time_names(levels))
+    return TileDAG(index, 1 << (levels + 2), leaves, nodes, times)  # type: ignore[arg-type]
 
 
 def _merged(wd: Path | None, resolution: int, size: int, tiles: list[TileDAG]) -> SVDAG:

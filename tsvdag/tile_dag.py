@@ -105,13 +105,18 @@ def merge_tiles(resolution: int, size: int, tiles: Sequence[TileDAG]) -> SVDAG:
     leaves, maps, times = _numbered(leaves, inverse.ravel().astype(np.int32), counts, times)
     levels = []
     for li in range(root_level(size) - 2):
-        renamed = []
+        # one level of every tile at a time (a tile read from disk gives each level on request)
+        counts, parts = [], []
         for t, m in zip(tiles, maps, strict=True):
-            rows = t.nodes[li]
-            renamed.append(np.where(rows == EMPTY, EMPTY, m[np.where(rows == EMPTY, 0, rows)]).astype(np.int32))
-        uniq, inverse = unique_rows(np.concatenate(renamed))
+            rows = np.asarray(t.nodes[li])
+            counts.append(rows.shape[0])
+            parts.append(np.append(m, EMPTY).astype(np.int32)[rows])  # EMPTY (-1) reads the EMPTY appended
+        renamed = np.concatenate(parts)
+        del parts
+        uniq, inverse = unique_rows(renamed)
+        del renamed
         times = [t.times[li + 1] for t in tiles] if timed else None
-        uniq, maps, times = _numbered(uniq, inverse, [r.shape[0] for r in renamed], times)
+        uniq, maps, times = _numbered(uniq, inverse, counts, times)
         levels.append(uniq)
     # the tiles' roots are the items of level log2(size); above them, the levels of build_svdag
     keys = np.array([t.index for t in tiles], np.uint64)
