@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search.distinct_rows import distinct_rows
 from search.stabilizers import Stabilizers
 
 CHUNK_ELEMENTS = 1 << 21  # nodes × 8 slots × |G| int64 keys per kernel call (16 MiB)
@@ -32,8 +33,9 @@ class LevelCanon:
     """Result of canonicalising the items of one level.
 
     item: int32 (n,) canonical item of each input item; transform: int32 (n,) group element
-    index T with input = T(canonical); canon: (m, w) the canonical forms (uint64 (m, 1) leaf
-    masks, or int32 (m, 16) interleaved (child item, child transform) pairs of nodes);
+    index T with input = T(canonical); canon: (m, w) the canonical forms, compared as rows
+    (uint64 (m, 1) leaf masks; for nodes the pointer keys of :func:`_canonical_chunk`, uint32 or
+    int64 (m, 8), or for all 8! int32 (m, 16) interleaved (child item, child transform) pairs);
     stab_id: int32 (m,) stabilizer class of each canonical item; stabs: bool (s, |G|) the
     distinct stabilizers; first: int64 (m,) an input item of each canonical item.
     """
@@ -143,9 +145,7 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
     """Number canonical forms (rows of any dtype) and collect their stabilizers; ``alive``: the
     elements reaching each row's minimum, bool (n, |G|) or packed by :func:`pack_alive`."""
     rows = np.ascontiguousarray(canon_rows)
-    packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-    _, first, item = np.unique(packed, return_index=True, return_inverse=True)
-    del packed
+    first, item = distinct_rows(rows)
     alive = alive if alive.dtype == np.uint8 else pack_alive(alive)
     # Stab(K) depends only on (A, g*): computed once per distinct pair (a level has few)
     pair_rows = np.concatenate([alive[first], g_star[first].astype(np.int32)[:, None].view(np.uint8)], axis=1)
@@ -154,7 +154,7 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
     stab = _stabilizers(group, pair_alive, pairs[:, -4:].copy().view(np.int32).ravel())
     stab_first, stab_of_pair = _distinct_masks(stab)
     return LevelCanon(
-        item=item.astype(np.int32).ravel(),
+        item=item,
         canon=rows[first],
         transform=group.inverse[g_star].astype(np.int32),
         stab_id=stab_of_pair[pair_of.ravel()].astype(np.int32),
@@ -166,24 +166,22 @@ def _finish(group, canon_rows: np.ndarray, g_star: np.ndarray, alive: np.ndarray
 def merge_chunks(group, parts: list[LevelCanon]) -> LevelCanon:
     """The canonical forms of a level canonicalised in consecutive chunks of its items (``parts``
     in input order, each from :func:`canonicalise_nodes`): equal, array for array, to
-    canonicalising the whole level at once. The distinct forms of all chunks are uniqued again
-    (np.unique numbers a set the same way however it is gathered), the first occurrence of a
-    form lies in the first chunk holding it, and a form's stabilizer is the same in every
-    chunk, so only the chunks' forms, not every item's, meet in memory at once. The parts'
+    canonicalising the whole level at once. The distinct forms of all chunks are numbered
+    again by first occurrence (:func:`search.distinct_rows.distinct_rows`), the first
+    occurrence of a form lies in the first chunk holding it, and a form's stabilizer is the
+    same in every chunk, so only the chunks' forms, not every item's, meet in memory at once. The parts'
     forms are released as they are gathered (``parts`` is updated in place)."""
     if len(parts) == 1:
         return parts[0]
     width = parts[0].canon.shape[1]
-    rows = np.empty((sum(p.count for p in parts), width), parts[0].canon.dtype)
+    # chunks whose keys all fit 32 bits stored them so; the level compares them at one width
+    rows = np.empty((sum(p.count for p in parts), width), np.result_type(*(p.canon for p in parts)))
     at = 0
     for i, p in enumerate(parts):  # each part's forms are released as they are gathered
         rows[at : at + p.count] = p.canon
         at += p.count
         parts[i] = dataclasses.replace(p, canon=p.canon[:0].copy())
-    packed = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-    _, first_u, inverse = np.unique(packed, return_index=True, return_inverse=True)
-    del packed
-    inverse = inverse.astype(np.int32).ravel()
+    first_u, inverse = distinct_rows(rows)
     sizes = np.cumsum([0] + [p.count for p in parts])
     starts = np.cumsum([0] + [p.item.shape[0] for p in parts])
     item = np.concatenate([inverse[a + p.item] for a, p in zip(sizes[:-1], parts, strict=True)])
@@ -238,7 +236,7 @@ def _canonical_chunk(cid, t, stab, rep_of, src, order: int):
 
     cid, t, stab: int32 (B, 8) child canonical item (-1 = empty), transform index, stabilizer
     class. rep_of: int64 (S·|G|, |G|) from :func:`_rep_table`; src: int64 (8, |G|) from
-    :func:`_slot_sources`. Returns the canonical (item, transform) rows int32 (B, 8) each, g*
+    :func:`_slot_sources`. Returns the canonical form as pointer keys int64 (B, 8) (below), g*
     int32 (B,) (the first element reaching the minimum), and the elements reaching it, bool (B, G).
 
     Each slot's pointer is one int64 key ``(item + 1) << bits | transform`` (0 = empty), which
@@ -258,10 +256,7 @@ def _canonical_chunk(cid, t, stab, rep_of, src, order: int):
         smallest = np.where(alive, col, top).min(axis=1)
         alive &= col == smallest[:, None]
         best[:, j] = smallest
-    g_star = alive.argmax(axis=1).astype(np.int32)
-    canon_c = ((best >> bits) - 1).astype(np.int32)
-    canon_t = (best & ((1 << bits) - 1)).astype(np.int32)
-    return canon_c, canon_t, g_star, alive
+    return best, alive.argmax(axis=1).astype(np.int32), alive
 
 
 def _chunk_rows(order: int) -> int:
@@ -280,16 +275,19 @@ def canonicalise_nodes(
     """
     n = child_item.shape[0]
     if n == 0:
-        return empty_level(group, 16, np.int32)
+        return empty_level(group, 8, np.uint32)
     order = group.order
     rep_of, src = _rep_table(group, reps), _slot_sources(group)
     chunk = _chunk_rows(order)
-    rows = np.empty((n, 16), np.int32)
+    # keys of (item + 1) << bits | transform: 32 bits each where the items allow (half the bytes)
+    narrow = (int(child_item.max()) + 1) << max(1, (order - 1).bit_length()) < 1 << 32
+    rows = np.empty((n, 8), np.uint32 if narrow else np.int64)
     g_star = np.empty(n, np.int32)
     alive = np.empty((n, (order + 7) // 8), np.uint8)
     for start in range(0, n, chunk):
         part = slice(start, min(start + chunk, n))
-        c, t, gs, al = _canonical_chunk(child_item[part], child_transform[part], child_stab[part], rep_of, src, order)
-        rows[part, 0::2], rows[part, 1::2] = c, t
-        g_star[part], alive[part] = gs, pack_alive(al)
+        rows[part], g_star[part], al = _canonical_chunk(
+            child_item[part], child_transform[part], child_stab[part], rep_of, src, order
+        )
+        alive[part] = pack_alive(al)
     return _finish(group, rows, g_star, alive)

@@ -80,7 +80,7 @@ def test_empty_levels():
     assert leaves.count == 0 and leaves.canon.shape == (0, 1) and leaves.stabs.shape == (1, 48)
     e = np.zeros((0, 8), np.int32)
     nodes = canonical.canonicalise_nodes(group, e, e, e, np.zeros((1, 48), np.int32))
-    assert nodes.count == 0 and nodes.canon.shape == (0, 16)
+    assert nodes.count == 0 and nodes.canon.shape == (0, 8)
 
 
 def test_node_classes_are_closed_under_the_group():

@@ -37,7 +37,8 @@ class TransformDAG:
         group: the :class:`groups.PermutationGroup` the transforms index into.
         leaves: uint64 (n_2,) canonical leaf masks.
         child_item: tuple over levels 3..N of int32 (n_L, 8) child item indices (EMPTY = -1).
-        child_transform: tuple over levels 3..N of int32 (n_L, 8) group element indices.
+        child_transform: tuple over levels 3..N of (n_L, 8) group element indices, of
+            :func:`transform_dtype` (uint8 up to order 256); int32 where built otherwise.
         root_transform: element index of the root pointer.
         stabilizers: tuple over levels 2..N of :class:`Stabilizers`, the invariance of each item
             under ``group``; None where it is not tracked (the decoding intermediate of
@@ -121,13 +122,13 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
             del parts
             # the level's forms are not needed above it (its first members are stored)
             canon = dataclasses.replace(canon, canon=canon.canon[:0].copy())
-            c_item, c_t, _ = children(rows[canon.first])
+            c_item, c_t = children.stored(rows, canon.first)
             items.append(c_item)
             transforms.append(c_t)
         else:
             canon = nodes_fn(group, *children(rows), reps)
             items.append(np.ascontiguousarray(canon.canon[:, 0::2]))
-            transforms.append(np.ascontiguousarray(canon.canon[:, 1::2]))
+            transforms.append(canon.canon[:, 1::2].astype(transform_dtype(group.order)))
         stabilizers.append(canon.stabilizers())
         sources.append(canon.first)
         classes.append(canon.item)
@@ -144,6 +145,12 @@ def _canonical_levels(svdag: SVDAG, group, leaves_fn, nodes_fn, cosets, keep_fir
         tuple(sources) if keep_first else None,
         tuple(classes),
     )
+
+
+def transform_dtype(order: int) -> np.dtype:
+    """The dtype of stored transforms: the smallest unsigned integer holding element indices
+    below ``order`` (uint8 for S+A: 8 bytes per node instead of 32)."""
+    return np.dtype(np.uint8 if order <= 256 else np.uint16 if order <= 65536 else np.int32)
 
 
 LEVEL_CHUNK = 1 << 21  # nodes canonicalised at once (~1 GiB of temporaries for S+A)
@@ -165,6 +172,16 @@ class _Children:
         c_item = self.item[rows]
         c_stab = self.stab[c_item]
         return c_item, self.reps[c_stab, self.transform[rows]].astype(np.int32), c_stab
+
+    def stored(self, rows: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(item, transform) int32 (m, 8) of the nodes ``rows[first]``, gathered LEVEL_CHUNK
+        nodes at a time: a level's stored pointers are its largest arrays, their temporaries
+        stay a chunk's."""
+        item = np.empty((first.shape[0], 8), np.int32)
+        transform = np.empty((first.shape[0], 8), transform_dtype(self.reps.shape[1]))
+        for a in range(0, first.shape[0], LEVEL_CHUNK):
+            item[a : a + LEVEL_CHUNK], transform[a : a + LEVEL_CHUNK], _ = self(rows[first[a : a + LEVEL_CHUNK]])
+        return item, transform
 
 
 def expand_transform_dag(dag: TransformDAG) -> Bricks:
