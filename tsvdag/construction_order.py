@@ -38,6 +38,24 @@ def _hash_combine_rows(values: np.ndarray) -> np.ndarray:
     return seed
 
 
+SEED_ROWS = 1 << 20  # items hashed at once (their sorted pointers are 64 bytes each)
+
+
+def _seeds(rows: np.ndarray, handle: np.ndarray | None) -> np.ndarray:
+    """The hash of each item's sorted child pointers, uint64 (n,): ``rows`` are the leaves'
+    canonical bytes (``handle`` None) or int32 child items numbered by ``handle``."""
+    seeds = np.empty(rows.shape[0], np.uint64)
+    padded = None if handle is None else np.append(handle, 0)  # a level with no items still has empty children above it
+    for a in range(0, rows.shape[0], SEED_ROWS):
+        r = rows[a : a + SEED_ROWS]
+        if padded is None:
+            ptr = r.astype(np.uint64)
+        else:
+            ptr = np.where(r == EMPTY, np.uint64(0xFFFFFFFF), padded[np.where(r == EMPTY, -1, r)].astype(np.uint64))
+        seeds[a : a + SEED_ROWS] = _hash_combine_rows(np.sort(ptr, axis=1))
+    return seeds
+
+
 def level_orders(
     leaf_bytes: np.ndarray,
     child_item: tuple[np.ndarray, ...] | list[np.ndarray],
@@ -63,14 +81,7 @@ def level_orders(
         if li <= translation_level - 1:
             order = np.arange(rows.shape[0])
         else:
-            if li == 0:
-                ptr = rows
-            else:
-                padded = np.append(handle, 0)  # a level with no items still has empty children above it
-                ptr = np.where(
-                    rows == EMPTY, np.uint64(0xFFFFFFFF), padded[np.where(rows == EMPTY, -1, rows)].astype(np.uint64)
-                )
-            seeds = _hash_combine_rows(np.sort(ptr.astype(np.uint64), axis=1))
+            seeds = _seeds(rows, None if li == 0 else handle)
             source = source_index[li] if source_index is not None else np.arange(rows.shape[0])
             order = np.lexsort((source, seeds))
         handle = np.empty(order.shape[0], np.int64)

@@ -40,7 +40,6 @@ import numpy as np
 
 from search.bytes import byte_table
 from search.transform_ops import transform_leaves
-from tsvdag._stdsort import std_sort_desc
 from tsvdag.construction_order import level_orders
 from tsvdag.dag import EMPTY, SVDAG, level_bar
 from tsvdag.errors import TsvdagInputError
@@ -190,6 +189,8 @@ def reference_order(p: Pointers) -> tuple[np.ndarray, list[np.ndarray]]:
     top = len(p.child_item)
     if top == 0:
         return np.arange(p.leaves.shape[0]), []
+    from tsvdag._stdsort import std_sort_desc  # numba: its import is paid only by an encoding
+
     built = construction_order(p)
     orders: list[np.ndarray] = [np.zeros(0, np.int64)] * top
     orders[top - 1] = np.zeros(1, np.int64)
@@ -320,30 +321,39 @@ def _check_config(p: Pointers, config: str) -> None:
 def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarray, config: str) -> EncodedLevel:
     """Node level ``li + 3`` in its stored order ``order`` (int64 (n,) input items), its
     children numbered by ``child_index`` (int64 (n_child,): word offset or leaf index, -1 if
-    dropped)."""
+    dropped). Per pointer it holds a few bytes besides its value (the level's pointers are the
+    largest arrays of an encoding): its node int32, its octant uint8, and its index and
+    transform, or in the tabled configs its distinct pointer int32."""
     rows = p.child_item[li][order]
-    slot_node, slot = np.nonzero(rows != EMPTY)
-    index = child_index[rows[slot_node, slot]]
+    present = rows != EMPTY
+    slot_node = np.repeat(np.arange(rows.shape[0], dtype=np.int32), present.sum(axis=1))
+    slot = (np.flatnonzero(present) & 7).astype(np.uint8)  # node-major, slot-ascending
+    index = child_index[rows[present]]
     del rows
-    tid = p.child_tid[li][order][slot_node, slot].astype(np.int64)
-    off = p.translation[li][order][slot_node, slot] if p.translation is not None else None
+    tid = p.child_tid[li][order][present]
+    off = p.translation[li][order][present] if p.translation is not None else None
+    del present
     lt = p.child_translation_level(li)
     lengths = np.zeros(0, np.int64)
     table = np.zeros(0, np.uint64)
     fmt = p.format.with_config(config)
     if config == "svdag32" and li > 0:  # Kämpe et al.: offsets count uint32s
-        index = index // 2
+        index //= 2
     if config in ("tables", "tables+huffman"):
         # distinct pointers of the level by (index, transform, offset), counted over slots
         key = (index << _KEY_BITS) | _transform_key(tid, off)
         del index, tid  # the key holds them: the level's largest temporaries go before the sort
-        value, nwords, table, lengths = _tabled(key, off is not None, fmt, lt)
+        distinct, u_value, u_words, table, lengths = _tabled(key, off is not None, fmt, lt)
+
+        def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+            return u_value[distinct[a:b]], u_words[distinct[a:b]]
     else:
-        value = fmt.pack(index, tid, off, lt)
-        nwords = fmt.stored_words(value)
-    if nwords.size and nwords.max() > MAX_WORDS:
-        raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
-    words, offsets = _emit(order.shape[0], slot_node, slot, value, nwords, svdag32=config == "svdag32")
+
+        def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+            value = fmt.pack(index[a:b], tid[a:b], None if off is None else off[a:b], lt)
+            return value, fmt.stored_words(value)
+
+    words, offsets = _emit(order.shape[0], slot_node, slot, values, li, svdag32=config == "svdag32")
     return EncodedLevel(words, offsets, table, lengths)
 
 
@@ -351,10 +361,10 @@ def _tabled(key, has_offsets: bool, fmt: PointerFormat, lt: int):
     """Pointer values of one level in ``tables`` or ``tables+huffman`` (§5.1, §5.2).
 
     key: int64 (k,) each pointer as index << _KEY_BITS | :func:`_transform_key` (its offsets
-    if ``has_offsets``). Returns value, nwords int64 (k,), the table uint64 (E,), Huffman code
-    lengths int64 (K,)."""
-    uniq, inverse, refs = np.unique(key, return_inverse=True, return_counts=True)
-    del key
+    if ``has_offsets``). Returns the distinct pointer of each pointer int32 (k,), the value and
+    words of each distinct pointer int64 (u,), the table uint64 (E,), Huffman code lengths
+    int64 (K,)."""
+    uniq, inverse, refs = _distinct_keys(key)
     u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
     if has_offsets:
         u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
@@ -376,25 +386,50 @@ def _tabled(key, has_offsets: bool, fmt: PointerFormat, lt: int):
     u_value = np.where(chosen, t_val, inline)
     u_words = np.where(chosen, t_words, inline_words)
     table = e[visit[chosen_sorted]].astype(np.uint64)
-    return u_value[inverse], u_words[inverse], table, lengths
+    return inverse, u_value, u_words, table, lengths
 
 
-def _emit(n_nodes: int, slot_node, slot, value, nwords, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _distinct_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """np.unique(key, return_inverse=True, return_counts=True) with an int32 inverse, the key
+    array released before the inverse is made (``key`` is consumed: sorted in place)."""
+    perm = np.argsort(key)
+    key[:] = key[perm]
+    start = np.empty(key.shape[0], bool)
+    start[:1] = True
+    np.not_equal(key[1:], key[:-1], out=start[1:])
+    uniq = key[start]
+    refs = np.diff(np.append(np.flatnonzero(start), key.shape[0]))
+    inverse = np.empty(key.shape[0], np.int32)
+    inverse[perm] = np.cumsum(start, dtype=np.int32) - 1
+    return uniq, inverse, refs
+
+
+def _emit(n_nodes: int, slot_node, slot, values, li: int, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Lay out headers and pointer words of one level: (uint16 words, node offsets).
 
-    slot_node, slot: int (k,) node and octant of each pointer, node-major and slot-ascending
-    (as np.nonzero gives them); value, nwords: int64 (k,). SVDAG32 headers are a 32-bit child
-    mask (two words) instead of the 2-bit codes. Written in blocks of whole nodes, about
-    EMIT_POINTERS pointers each, so the layout's temporaries stay a block's."""
+    slot_node int32, slot uint8 (k,): node and octant of each pointer, node-major and
+    slot-ascending; ``values(a, b)``: value and words int64 of pointers a..b-1. SVDAG32 headers
+    are a 32-bit child mask (two words) instead of the 2-bit codes. Done in blocks of whole
+    nodes, about EMIT_POINTERS pointers each, in two passes (the words of each node, then the
+    words themselves), so that no per-pointer value array of the whole level is made."""
     head = 2 if svdag32 else 1
-    node_words = head + np.bincount(slot_node, weights=nwords, minlength=n_nodes).astype(np.int64)
+    k = slot_node.shape[0]
+    starts = np.unique(np.searchsorted(slot_node, slot_node[::EMIT_POINTERS]))  # a node's first pointer
+    blocks = list(zip(starts.tolist(), (np.r_[starts[1:], k] if k else starts).tolist(), strict=True))
+    node_words = np.full(n_nodes, head, np.int64)
+    for a, b in blocks:
+        first = int(slot_node[a])
+        nw = values(a, b)[1]
+        if nw.max() > MAX_WORDS:
+            raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
+        per_node = np.bincount(slot_node[a:b] - first, weights=nw).astype(np.int64)
+        node_words[first : first + per_node.shape[0]] += per_node
     offsets = (np.cumsum(node_words) - node_words).astype(np.int64)
     words = np.zeros(int(node_words.sum()), np.uint16)
     del node_words
-    k = slot_node.shape[0]
-    starts = np.unique(np.searchsorted(slot_node, slot_node[::EMIT_POINTERS]))  # a node's first pointer
-    for a, b in zip(starts, np.r_[starts[1:], k] if k else starts, strict=True):
-        node, octant, nw, val = slot_node[a:b], slot[a:b], nwords[a:b], value[a:b]
+    for a, b in blocks:
+        node, octant = slot_node[a:b], slot[a:b].astype(np.int64)
+        val, nw = values(a, b)
         first = int(node[0])
         local = node - first
         header = np.bincount(local, weights=(1 << octant) if svdag32 else nw << (2 * octant))

@@ -210,6 +210,8 @@ def _build(args, check: bool) -> tuple[dict, bool]:
     voxels = VoxelCounts(svdag.resolution, tb.num_voxels, tb.svo_levels)
     stats = structure_stats(voxels, svdag, "group" if group is not None else method)
     stats.update(method_stats(structure))
+    if structure is not svdag and not check and not getattr(args, "out", None):
+        tb.svdag = svdag = None  # the encodings need the structure alone (the SVDAG: 2 GiB at 65536³)
     t0 = time.perf_counter()
     stats["size_bytes"].update(encoded_sizes(structure, progress=not args.quiet))
     timings["encode"] = time.perf_counter() - t0
