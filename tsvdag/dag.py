@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search.distinct_rows import distinct_rows
 from tsvdag.bricks import Bricks, check_resolution, root_level
 
 EMPTY = -1  # child index of an empty octant
@@ -55,9 +56,14 @@ class SVDAG:
         return int(sum(np.count_nonzero(n != EMPTY) for n in self.nodes))
 
 
-def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique rows of an int32 (n, 8) array and the inverse map (int32 (n,))."""
+def unique_rows(rows: np.ndarray, any_order: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Unique rows of an int32 (n, 8) array and the inverse map (int32 (n,)), in sorted order,
+    or with ``any_order`` (a caller that numbers them again, by first touch) in first-occurrence
+    order, found in about a third of the memory (:mod:`search.distinct_rows`)."""
     rows = np.ascontiguousarray(rows, dtype=np.int32)
+    if any_order:
+        first, inverse = distinct_rows(rows)
+        return rows[first], inverse
     packed = rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel()
     uniq, inverse = np.unique(packed, return_inverse=True)
     return uniq.view(np.int32).reshape(-1, rows.shape[1]), inverse.astype(np.int32).ravel()
@@ -138,7 +144,7 @@ def build_above(keys: np.ndarray, ids: np.ndarray, times: np.ndarray | None, cou
         if times is not None:
             times = group_min(times, parent_starts(keys))  # a node is touched with its first voxel
         keys, rows = group_children(keys, ids)
-        uniq, ids = unique_rows(rows)
+        uniq, ids = unique_rows(rows, any_order=times is not None)
         if times is not None:
             order, cls = by_first_touch(ids, times, uniq.shape[0])
             uniq, ids = uniq[order], renumber(ids, order)

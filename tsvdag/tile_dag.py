@@ -113,7 +113,7 @@ def merge_tiles(resolution: int, size: int, tiles: Sequence[TileDAG]) -> SVDAG:
             parts.append(np.append(m, EMPTY).astype(np.int32)[rows])  # EMPTY (-1) reads the EMPTY appended
         renamed = np.concatenate(parts)
         del parts
-        uniq, inverse = unique_rows(renamed)
+        uniq, inverse = unique_rows(renamed, any_order=timed)  # renumbered by first touch
         del renamed
         times = [t.times[li + 1] for t in tiles] if timed else None
         uniq, maps, times = _numbered(uniq, inverse, counts, times)

@@ -174,13 +174,14 @@ class _Children:
         return c_item, self.reps[c_stab, self.transform[rows]].astype(np.int32), c_stab
 
     def stored(self, rows: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(item, transform) int32 (m, 8) of the nodes ``rows[first]``, gathered LEVEL_CHUNK
-        nodes at a time: a level's stored pointers are its largest arrays, their temporaries
-        stay a chunk's."""
+        """(item int32, transform (m, 8) of :func:`transform_dtype`) of the nodes ``rows[first]``,
+        gathered LEVEL_CHUNK / 8 nodes at a time: a level's stored pointers are its largest
+        arrays, so their temporaries stay small beside them."""
         item = np.empty((first.shape[0], 8), np.int32)
         transform = np.empty((first.shape[0], 8), transform_dtype(self.reps.shape[1]))
-        for a in range(0, first.shape[0], LEVEL_CHUNK):
-            item[a : a + LEVEL_CHUNK], transform[a : a + LEVEL_CHUNK], _ = self(rows[first[a : a + LEVEL_CHUNK]])
+        step = max(1, LEVEL_CHUNK // 8)
+        for a in range(0, first.shape[0], step):
+            item[a : a + step], transform[a : a + step], _ = self(rows[first[a : a + step]])
         return item, transform
 
 
