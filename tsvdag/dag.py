@@ -172,10 +172,16 @@ def group_min(times: np.ndarray, starts: np.ndarray) -> np.ndarray:
 
 
 def class_min(classes: np.ndarray, times: np.ndarray, n: int) -> np.ndarray:
-    """The earliest time (uint64 (n, 2), lexicographic) of each class 0..n-1 (every class occurs)."""
-    order = np.argsort(classes, kind="stable")  # a radix sort for int32 ids
-    c = classes[order]
-    return group_min(times[order], np.flatnonzero(np.r_[True, c[1:] != c[:-1]]))
+    """The earliest time (uint64 (n, 2), lexicographic) of each class 0..n-1 (every class
+    occurs): the least first word of each class, then the least second word among the rows
+    holding it, as two scattered minima (no sort, no reordered copy of ``times``)."""
+    top = np.iinfo(np.uint64).max
+    major = np.full(n, top, np.uint64)
+    np.minimum.at(major, classes, times[:, 0])
+    at_major = times[:, 0] == major[classes]
+    minor = np.full(n, top, np.uint64)
+    np.minimum.at(minor, classes[at_major], times[at_major, 1])
+    return np.stack([major, minor], axis=1)
 
 
 def by_first_touch(ids: np.ndarray, times: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -166,9 +166,9 @@ def _perm8_pointers(structure) -> Pointers:
     )
 
 
-def _tie_break(n: int) -> np.ndarray:
-    """A fixed pseudo-random key per input position (splitmix64), uint64 (n,)."""
-    z = np.arange(n, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+def _tie_break(positions: np.ndarray) -> np.ndarray:
+    """A fixed pseudo-random key per position (splitmix64), uint64 (k,)."""
+    z = positions.astype(np.uint64) + np.uint64(0x9E3779B97F4A7C15)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     return z ^ (z >> np.uint64(31))
@@ -343,10 +343,13 @@ def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarr
         # distinct pointers of the level by (index, transform, offset), counted over slots
         key = (index << _KEY_BITS) | _transform_key(tid, off)
         del index, tid  # the key holds them: the level's largest temporaries go before the sort
-        distinct, u_value, u_words, table, lengths = _tabled(key, off is not None, fmt, lt)
+        uniq, distinct, refs = _distinct_keys(key)
+        del key
+        u_value, u_words, table, lengths = _tabled(uniq, refs, off is not None, fmt, lt)
+        del uniq, refs
 
         def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-            return u_value[distinct[a:b]], u_words[distinct[a:b]]
+            return u_value[distinct[a:b]], u_words[distinct[a:b]].astype(np.int64)
     else:
 
         def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
@@ -357,14 +360,13 @@ def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarr
     return EncodedLevel(words, offsets, table, lengths)
 
 
-def _tabled(key, has_offsets: bool, fmt: PointerFormat, lt: int):
+def _tabled(uniq, refs, has_offsets: bool, fmt: PointerFormat, lt: int):
     """Pointer values of one level in ``tables`` or ``tables+huffman`` (§5.1, §5.2).
 
-    key: int64 (k,) each pointer as index << _KEY_BITS | :func:`_transform_key` (its offsets
-    if ``has_offsets``). Returns the distinct pointer of each pointer int32 (k,), the value and
-    words of each distinct pointer int64 (u,), the table uint64 (E,), Huffman code lengths
-    int64 (K,)."""
-    uniq, inverse, refs = _distinct_keys(key)
+    uniq: int64 (u,) the level's distinct pointers, each index << _KEY_BITS |
+    :func:`_transform_key` (its offsets if ``has_offsets``); refs: int64 (u,) their counts.
+    Returns the value int64 and words uint8 of each distinct pointer, the table uint64 (E,),
+    Huffman code lengths int64 (K,)."""
     u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
     if has_offsets:
         u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
@@ -374,24 +376,24 @@ def _tabled(key, has_offsets: bool, fmt: PointerFormat, lt: int):
         sym = fmt.type_symbols(u_tid, u_off, lt)
         lengths = code_lengths(np.bincount(sym, minlength=fmt.alphabet), HUFFMAN_LIMIT).astype(np.int64)
         huffman = (lengths, canonical_codes(lengths))
+        del sym
     e = fmt.pack(u_index, u_tid, u_off, lt, huffman)
+    del u_index, u_tid, u_off
     inline, inline_words = fmt.inline(e)
-    visit = np.lexsort((_tie_break(uniq.shape[0]), -refs))
+    # only a pointer referenced more than twice, or too long to stay inline, can pay for a table
+    # entry (_table_choice); the others never take one, so the visit need not order them
+    candidates = np.flatnonzero((refs > 2) | (inline_words > 3))
+    visit = candidates[np.lexsort((_tie_break(candidates), -refs[candidates]))]
     chosen_sorted = _table_choice(refs[visit], inline_words[visit])
-    chosen = np.zeros(uniq.shape[0], bool)
-    chosen[visit] = chosen_sorted
-    t_pos = np.full(uniq.shape[0], -1, np.int64)
-    t_pos[visit[chosen_sorted]] = np.arange(int(chosen_sorted.sum()))
-    t_val, t_words = fmt.table_ref(t_pos)
-    u_value = np.where(chosen, t_val, inline)
-    u_words = np.where(chosen, t_words, inline_words)
-    table = e[visit[chosen_sorted]].astype(np.uint64)
-    return inverse, u_value, u_words, table, lengths
+    in_table = visit[chosen_sorted]
+    t_val, t_words = fmt.table_ref(np.arange(in_table.shape[0]))
+    inline[in_table], inline_words[in_table] = t_val, t_words  # the stored value and words
+    return inline, inline_words.astype(np.uint8), e[in_table].astype(np.uint64), lengths
 
 
 def _distinct_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """np.unique(key, return_inverse=True, return_counts=True) with an int32 inverse, the key
-    array released before the inverse is made (``key`` is consumed: sorted in place)."""
+    """np.unique(key, return_inverse=True, return_counts=True) with an int32 inverse, in less
+    memory (``key`` is consumed: sorted in place)."""
     perm = np.argsort(key)
     key[:] = key[perm]
     start = np.empty(key.shape[0], bool)

@@ -427,8 +427,9 @@ def build_svdag_tiled(
 
 
 class _StoredArrays(Sequence):
-    """Arrays of a finished tile, read from its folder each time one is asked for: the merge
-    takes one level of every tile at a time, so no more than one level of all tiles is held."""
+    """Arrays of a finished tile, memory-mapped from its folder each time one is asked for: the
+    merge takes one level of every tile at a time, and reads each tile's rows once, into the
+    level's array."""
 
     def __init__(self, folder: Path, names: list[str]):
         self.folder, self.names = folder, names
@@ -437,7 +438,7 @@ class _StoredArrays(Sequence):
         return len(self.names)
 
     def __getitem__(self, i):
-        return np.load(self.folder / f"{self.names[i]}.npy")
+        return np.load(self.folder / f"{self.names[i]}.npy", mmap_mode="r")
 
 
 def _read_tile(wd: Path, index: int, levels: int) -> TileDAG:

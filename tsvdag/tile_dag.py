@@ -106,13 +106,16 @@ def merge_tiles(resolution: int, size: int, tiles: Sequence[TileDAG]) -> SVDAG:
     levels = []
     for li in range(root_level(size) - 2):
         # one level of every tile at a time (a tile read from disk gives each level on request)
-        counts, parts = [], []
-        for t, m in zip(tiles, maps, strict=True):
-            rows = np.asarray(t.nodes[li])
-            counts.append(rows.shape[0])
-            parts.append(np.append(m, EMPTY).astype(np.int32)[rows])  # EMPTY (-1) reads the EMPTY appended
-        renamed = np.concatenate(parts)
-        del parts
+        level = [t.nodes[li] for t in tiles]  # arrays, or memory-mapped from a tile's folder
+        counts = [rows.shape[0] for rows in level]
+        renamed = np.empty((sum(counts), 8), np.int32)
+        at = 0
+        for rows, m in zip(level, maps, strict=True):
+            renamed[at : at + rows.shape[0]] = np.append(m, EMPTY).astype(np.int32)[
+                rows
+            ]  # EMPTY reads the EMPTY appended
+            at += rows.shape[0]
+        del level
         uniq, inverse = unique_rows(renamed, any_order=timed)  # renumbered by first touch
         del renamed
         times = [t.times[li + 1] for t in tiles] if timed else None
