@@ -20,7 +20,11 @@ largest mirror image.
 
 Vectorisation: equality up to tracked invariance is an equivalence that mirrors preserve, so
 it is replaced by equality of *normalised* keys (per slot: item, and mirror bits reduced by the
-tracked invariance); a level is then handled with sorts over (items × 8 mirrors) keys.
+tracked invariance), and the mirrors act on those keys as a group. Two items are in one class
+iff the smallest of their 8 mirrored keys agree; a level is numbered by that canonical form
+(:mod:`search.distinct_rows`), computed in chunks of nodes, and the mirror stored for each item
+and the invariance of each kept item follow from the mirrors reaching the minimum (one byte
+per item). Memory: about 60 bytes per node of the largest level.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from groups import named_group
+from search.distinct_rows import distinct_rows
 from search.stabilizers import Stabilizers
 from tsvdag.dag import EMPTY, SVDAG, level_bar
 from tsvdag.transform_dag import TransformDAG
@@ -66,50 +71,72 @@ def _byte_table(extended: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return images[b, best_t], best_t, _tracked(stab, extended)
 
 
-def _mirror_keys(ptr: np.ndarray, t: np.ndarray, tracked: np.ndarray) -> np.ndarray:
-    """Normalised keys of all 8 mirrors of each node: int64 (n, 8 mirrors, 16).
-
-    ptr: int64 (n, 8) child items (-1 empty); t: int64 (n, 8) mirror bits; tracked: bool
-    (n, 8, 8) tracked invariance of each child. Mirror m puts child i at slot i^m with bits
-    t ^ m."""
-    n = ptr.shape[0]
-    keys = np.empty((n, 8, 16), np.int64)
-    slots = np.arange(8)
-    for m in range(8):
-        src = slots ^ m  # slot j of the image holds child j^m
-        reduced = _reduce(t[:, src] ^ m, tracked[:, src])
-        keys[:, m, 0::2] = ptr[:, src]
-        keys[:, m, 1::2] = np.where(ptr[:, src] < 0, 0, reduced)
-    return keys
+def _mask_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tables over 8-bit sets of mirrors (bit h = mirror h): ``reduce[H, t]`` the smallest
+    t ^ h, h ∈ H (the canonical mirror of the coset t·H, H a subgroup); ``shift[A, b]`` the set
+    {a ^ b : a ∈ A}; ``lowest[A]`` the smallest mirror in A (0 for the empty set)."""
+    sets = (np.arange(256)[:, None] >> _MIRRORS) & 1 == 1  # (256, 8)
+    reduce = np.where(sets[:, None, :], _MIRRORS[None, :, None] ^ _MIRRORS[None, None, :], 8).min(axis=2)
+    shift = (sets[:, None, :] << (_MIRRORS[None, None, :] ^ _MIRRORS[None, :, None])).sum(axis=2)
+    return reduce.astype(np.int64), shift.astype(np.uint8), np.argmax(sets, axis=1).astype(np.uint8)
 
 
-def _match_level(keys: np.ndarray, extended: bool):
-    """Greedy matching of one level in input order, vectorised.
+_REDUCE, _SHIFT, _LOWEST = _mask_tables()
+CHUNK_NODES = 1 << 18  # nodes whose 8 mirrored keys are compared at once (~128 MiB)
 
-    keys: int64 (n, 8 mirrors, w) normalised mirror keys. Returns the representative handle of
-    every item (numbered by first occurrence), the stored mirror t, the indices of the
-    representatives, and their stabilizer bits bool (m, 8)."""
-    n = keys.shape[0]
+
+def _as_mask(bits: np.ndarray) -> np.ndarray:
+    """bool (..., 8) -> uint8 (...) sets of mirrors."""
+    return (bits.astype(np.uint8) << _MIRRORS.astype(np.uint8)).sum(axis=-1, dtype=np.uint8)
+
+
+def _canonical_forms(pointers, n: int, narrow: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest of the 8 mirrored normalised keys of each node, and the mirrors reaching it.
+
+    ``pointers(a, b)``: the children of nodes a..b-1 as (item int64 (B, 8), -1 empty; mirror
+    bits int64 (B, 8); tracked invariance uint8 (B, 8) sets). A slot's key is
+    ``(item + 1) << 3 | reduced mirror`` (0 if empty); mirror m puts child i at slot i ^ m with
+    bits t ^ m. Returns the forms, uint32 (n, 8) if ``narrow`` else int64, and uint8 (n,) sets."""
+    forms = np.empty((n, 8), np.uint32 if narrow else np.int64)
+    alive_sets = np.empty(n, np.uint8)
+    top = np.iinfo(np.int64).max
+    for a in range(0, n, CHUNK_NODES):
+        b = min(a + CHUNK_NODES, n)
+        item, t, tracked = pointers(a, b)
+        keys = np.empty((b - a, 8, 8), np.int64)  # (node, mirror, slot)
+        for m in range(8):
+            src = _MIRRORS ^ m  # slot j of the image holds child j ^ m
+            reduced = _REDUCE[tracked[:, src], t[:, src] ^ m]
+            keys[:, m, :] = np.where(item[:, src] < 0, 0, (item[:, src] + 1) << 3 | reduced)
+        alive = np.ones((b - a, 8), bool)
+        for j in range(8):  # lexicographic: narrow the mirrors reaching the minimum slot by slot
+            col = keys[:, :, j]
+            smallest = np.where(alive, col, top).min(axis=1)
+            alive &= col == smallest[:, None]
+            forms[a:b, j] = smallest
+        alive_sets[a:b] = _as_mask(alive)
+    return forms, alive_sets
+
+
+def _match_level(forms: np.ndarray, alive: np.ndarray, extended: bool):
+    """Greedy matching of one level in input order, from its canonical forms.
+
+    forms: (n, 8) canonical forms; alive: uint8 (n,) the mirrors mapping each item onto its
+    form. Returns the representative handle of every item (numbered by first occurrence),
+    the stored mirror t, the indices of the representatives, and their tracked invariance
+    bool (m, 8). With b* a mirror taking the representative r onto the form, mirror t maps item x
+    onto r iff t ^ b* reaches x's form; the stabilizer of r is {a ^ b* : a reaching r's form}."""
+    n = forms.shape[0]
     if n == 0:
         e = np.zeros(0, np.int64)
         return e, e, e, np.zeros((0, 8), bool)
-    flat = np.ascontiguousarray(keys).reshape(n * 8, -1)
-    row = flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).ravel()
-    _, key_id = np.unique(row, return_inverse=True)
-    key_id = key_id.reshape(n, 8)
-    orbit = key_id.min(axis=1)  # any class id of the orbit, the same for every member
-    _, first, rep_of = np.unique(orbit, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")  # handles in order of first occurrence
-    handle = np.empty_like(order)
-    handle[order] = np.arange(order.shape[0])
-    reps = first[order]
-    item_handle = handle[rep_of.ravel()]
-    rep_key = key_id[reps[item_handle], 0]
-    hits = key_id == rep_key[:, None]  # mirrors t mapping the item onto its representative
-    hits[:, 0] &= reps[item_handle] == np.arange(n)  # the reference never tries t = 0
-    t = np.argmax(hits, axis=1)
-    stab = key_id[reps] == key_id[reps, :1]
-    return item_handle, t, reps, _tracked(stab, extended)
+    reps, handle = distinct_rows(forms)
+    b_star = _LOWEST[alive[reps]]
+    hits = _SHIFT[alive, b_star[handle]]  # mirrors t mapping the item onto its representative
+    hits = np.where(reps[handle] == np.arange(n), hits, hits & np.uint8(0xFE))  # the reference never tries t = 0
+    t = _LOWEST[hits]
+    stab = (_SHIFT[alive[reps], b_star][:, None] >> _MIRRORS.astype(np.uint8)) & 1 == 1
+    return handle, t, reps, _tracked(stab, extended)
 
 
 def build_ssvdag(svdag: SVDAG, extended: bool = True, progress: bool = False):
@@ -127,23 +154,37 @@ def _match_levels(svdag: SVDAG, extended: bool, bar):
     """The level loop of :func:`build_ssvdag`, bottom-up; ``bar`` ticks per level."""
     group = named_group("S")  # element index = mirror bits (ids sorted, perm_id 0)
     best, best_t, byte_tracked = _byte_table(extended)
-    raw = svdag.leaves.astype("<u8").view(np.uint8).reshape(-1, 8).astype(np.int64)
-    ptr, t = best[raw], best_t[raw]
-    handle, mirror, reps, stab = _match_level(_mirror_keys(ptr, t, byte_tracked[raw]), extended)
+    byte_sets = _as_mask(byte_tracked)
+    raw = svdag.leaves.astype("<u8").view(np.uint8).reshape(-1, 8)
+
+    def bytes_of(a: int, b: int):
+        r = raw[a:b].astype(np.intp)
+        return best[r], best_t[r], byte_sets[r]
+
+    forms, alive = _canonical_forms(bytes_of, raw.shape[0], narrow=True)
+    handle, mirror, reps, stab = _match_level(forms, alive, extended)
+    del forms, alive
     leaves = svdag.leaves[reps]
     stabilizers = [Stabilizers.from_masks(stab)]
     items, transforms = [], []
     bar.update()
     for rows in svdag.nodes:
-        empty = rows == EMPTY
-        safe = np.where(empty, -1, rows)  # -1 reads the padding: a level may have no items
-        ptr = np.where(empty, EMPTY, np.append(handle, 0)[safe]).astype(np.int64)
-        t = np.where(empty, 0, np.append(mirror, 0)[safe]).astype(np.int64)
-        padded_stab = np.concatenate([stab, np.ones((1, 8), bool)])
-        tracked = np.where(empty[..., None], True, padded_stab[np.where(empty, -1, ptr)])
-        handle, mirror, reps, stab = _match_level(_mirror_keys(ptr, t, tracked), extended)
-        items.append(ptr[reps].astype(np.int32))
-        transforms.append(t[reps].astype(np.int32))
+        # an EMPTY (-1) child reads the values appended: item EMPTY, mirror 0, all invariant
+        c_handle = np.append(handle, EMPTY).astype(np.int64)
+        c_mirror = np.append(mirror, 0).astype(np.int64)
+        c_sets = np.append(_as_mask(stab), np.uint8(0xFF))
+
+        def children(a: int, b: int, rows=rows, c_handle=c_handle, c_mirror=c_mirror, c_sets=c_sets):
+            r = rows[a:b]
+            item = c_handle[r]
+            return item, c_mirror[r], c_sets[item]
+
+        narrow = (int(handle.shape[0]) + 1) << 3 < 1 << 32
+        forms, alive = _canonical_forms(children, rows.shape[0], narrow)
+        handle, mirror, reps, stab = _match_level(forms, alive, extended)
+        del forms, alive
+        items.append(c_handle[rows[reps]].astype(np.int32))
+        transforms.append(c_mirror[rows[reps]].astype(np.uint8))
         stabilizers.append(Stabilizers.from_masks(stab))
         bar.update()
     return TransformDAG(
