@@ -100,6 +100,8 @@ def test_resume_reuses_finished_tiles(tmp_path):
     again = _stats(tmp_path, "again", *args)
     assert again["tiles_reused"] == len(tiles) - len(tiles[::2]) and again["levels"] == first["levels"]
     assert again["size_bytes"] == first["size_bytes"]
+    done = _stats(tmp_path, "done", *args)  # every tile finished, empty ones included: none built again
+    assert done["tiles_reused"] == done["tiles_total"] and done["levels"] == first["levels"]
 
 
 def test_a_work_dir_of_another_job_is_refused(tmp_path, capsys):
@@ -178,3 +180,17 @@ def test_a_real_cluster_gives_the_same_counts(tmp_path):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def test_a_tile_with_triangles_near_but_no_voxels_is_kept_as_finished(tmp_path):
+    """A long diagonal sliver touches the bounding boxes of tiles it never enters: those tiles
+    are stored as finished (their summary alone), so a rerun builds nothing again."""
+    mesh = tmp_path / "sliver.obj"
+    mesh.write_text("v 0 0 0\nv 1 1 0.02\nv 1 1 0.04\nf 1 2 3\n")
+    wd = tmp_path / "work"
+    first = build_svdag_tiled(str(mesh), 64, tile_resolution=16, work_dir=wd, scheduler="synchronous")
+    summaries = [json.loads((f / "summary.json").read_text()) for f in (wd / "tiles").iterdir()]
+    assert len(summaries) == first.tiles_total and any(s["bricks"] == 0 for s in summaries)
+    again = build_svdag_tiled(str(mesh), 64, tile_resolution=16, work_dir=wd, scheduler="synchronous")
+    assert again.tiles_reused == again.tiles_total == first.tiles_total
+    assert again.svdag.level_counts() == first.svdag.level_counts() and again.num_voxels == first.num_voxels > 0

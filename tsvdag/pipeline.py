@@ -159,10 +159,14 @@ def _tile_result(index: int, size: int, bricks: Bricks, times: np.ndarray | None
 
 
 def _store_tile(work_dir: str | None, tile: TileDAG, summary: dict) -> dict:
-    if work_dir is not None and not tile.empty:
-        arrays = dict(zip(_level_names(len(tile.nodes)), (tile.leaves, *tile.nodes), strict=True))
-        if tile.times is not None:
-            arrays |= dict(zip(_time_names(len(tile.nodes)), tile.times, strict=True))
+    """Keep a finished tile in the work dir; an empty one (triangles near its box, no voxel in
+    it) as its summary alone, so that a resumed run does not voxelize it again."""
+    if work_dir is not None:
+        arrays = {}
+        if not tile.empty:
+            arrays = dict(zip(_level_names(len(tile.nodes)), (tile.leaves, *tile.nodes), strict=True))
+            if tile.times is not None:
+                arrays |= dict(zip(_time_names(len(tile.nodes)), tile.times, strict=True))
         _save_arrays(tile_folder(work_dir, tile.index), arrays, summary)
     return summary
 
