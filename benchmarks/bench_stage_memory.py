@@ -20,11 +20,10 @@ import time
 import traceback
 from pathlib import Path
 
-import numpy as np
 from _results import write_results
 
-from tsvdag.dag import SVDAG
 from tsvdag.methods import build_dag
+from tsvdag.pipeline import stored_svdag
 from tsvdag.stats import encoded_sizes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +45,6 @@ class Stage:
 
     def __enter__(self):
         Path("/proc/self/clear_refs").write_text("5")  # reset VmHWM to the current RSS
-        self.base_mb = _status_kb("VmRSS") / 1024
         self.t0 = time.perf_counter()
         self.stack, self._best, self._stop = "", 0, threading.Event()
         if self.where:
@@ -72,15 +70,6 @@ class Stage:
         return False
 
 
-def load_svdag(work_dir: Path) -> SVDAG:
-    folder = work_dir / "svdag"
-    job = json.loads((work_dir / "job.json").read_text())
-    levels = len(json.loads((folder / "summary.json").read_text())["levels"])
-    names = ["leaves"] + [f"L{lv}" for lv in range(3, 2 + levels)]
-    arrays = [np.load(folder / f"{n}.npy") for n in names]
-    return SVDAG(job["resolution"], arrays[0], tuple(arrays[1:]))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("work_dir", type=Path, help="work dir of a finished tiled build (holds svdag/)")
@@ -89,7 +78,9 @@ def main() -> None:
     ap.add_argument("--where", action="store_true", help="print the stack at each stage's peak")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "stage_memory.json"))
     args = ap.parse_args()
-    svdag = load_svdag(args.work_dir)
+    svdag = stored_svdag(args.work_dir, json.loads((args.work_dir / "job.json").read_text())["resolution"])
+    if svdag is None:
+        raise SystemExit(f"{args.work_dir}: no merged SVDAG (svdag/) in it; run a tiled build there first")
     held = _status_kb("VmRSS") / 1024
     print(f"SVDAG {svdag.resolution}³: {sum(svdag.level_counts()):,} items, {held:.0f} MiB resident")
     results = []

@@ -453,18 +453,24 @@ def _read_tile(wd: Path, index: int, levels: int) -> TileDAG:
     return TileDAG(index, 1 << (levels + 2), leaves, nodes, times)  # type: ignore[arg-type]
 
 
+def stored_svdag(work_dir: str | Path, resolution: int) -> SVDAG | None:
+    """The merged SVDAG that a finished run kept in ``work_dir/svdag``, or None."""
+    folder = Path(work_dir) / "svdag"
+    if not (folder / "summary.json").exists():
+        return None
+    arrays = _load_arrays(folder, _level_names(root_level(resolution) - 2))
+    return SVDAG(resolution, arrays[0], tuple(arrays[1:]))
+
+
 def _merged(wd: Path | None, resolution: int, size: int, tiles: list[TileDAG]) -> SVDAG:
     """The merged SVDAG, read back from ``svdag/`` when a previous run finished it."""
-    levels = root_level(resolution) - 2
-    folder = wd / "svdag" if wd is not None else None
-    if folder is not None and (folder / "summary.json").exists():
-        arrays = _load_arrays(folder, _level_names(levels))
-        return SVDAG(resolution, arrays[0], tuple(arrays[1:]))
+    if wd is not None and (svdag := stored_svdag(wd, resolution)) is not None:
+        return svdag
     svdag = merge_tiles(resolution, size, tiles)
-    if folder is not None:
+    if wd is not None:
         _save_arrays(
-            folder,
-            dict(zip(_level_names(levels), (svdag.leaves, *svdag.nodes), strict=True)),
+            wd / "svdag",
+            dict(zip(_level_names(root_level(resolution) - 2), (svdag.leaves, *svdag.nodes), strict=True)),
             {"levels": svdag.level_counts()},
         )
     return svdag

@@ -51,13 +51,6 @@ def _tracked(inv_bits: np.ndarray, extended: bool) -> np.ndarray:
     return (_MIRRORS & ~axes[..., None]) == 0
 
 
-def _reduce(t: np.ndarray, tracked: np.ndarray) -> np.ndarray:
-    """Canonical mirror of the class t·H: the smallest t ^ h, h ∈ H. t: int (...), tracked
-    bool (..., 8) -> int (...)."""
-    cand = np.where(tracked, t[..., None] ^ _MIRRORS, 8)
-    return cand.min(axis=-1)
-
-
 def _byte_table(extended: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For every 2³ byte: its largest mirror image, the first mirror t reaching it (so that
     byte = mirror_t(image)), and its stabilizer bits, bool (256, 8)."""

@@ -110,10 +110,8 @@ def merge_tiles(resolution: int, size: int, tiles: Sequence[TileDAG]) -> SVDAG:
         counts = [rows.shape[0] for rows in level]
         renamed = np.empty((sum(counts), 8), np.int32)
         at = 0
-        for rows, m in zip(level, maps, strict=True):
-            renamed[at : at + rows.shape[0]] = np.append(m, EMPTY).astype(np.int32)[
-                rows
-            ]  # EMPTY reads the EMPTY appended
+        for rows, m in zip(level, maps, strict=True):  # an EMPTY (-1) child reads the EMPTY appended
+            renamed[at : at + rows.shape[0]] = np.append(m, EMPTY).astype(np.int32)[rows]
             at += rows.shape[0]
         del level
         uniq, inverse = unique_rows(renamed, any_order=timed)  # renumbered by first touch
