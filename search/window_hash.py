@@ -1,8 +1,8 @@
-"""Fast translation search (§4.2): separable window hashes, exact candidates, the authors' key.
+"""Kernels of the translation search (§4.2): separable window hashes, exact candidates, the key.
 
 Problem. For every item B of a level (a (2^L)³ voxel grid, L = 2..4) find the parent
-(A, T, t) with ``B == translate(T(A), t)`` (T one of the 48 cube transforms, t a destructive
-translation, |t_i| < 2^L) that minimises the key of DESIGN §4 step 3:
+(A, T, t) with ``B == translate(T(A), t)`` (T a cube transform of the chosen group, t a
+destructive translation, |t_i| < 2^L) that minimises the key of DESIGN §4 step 3:
 ``((pos(A)<<3 | perm)<<3 | sym)``, then ``<<(L+1) | tz+2^L``, ty, tx, pos = rank after a
 stable sort by voxel count, descending. B itself (identity) is always a candidate.
 
@@ -12,61 +12,73 @@ with ``D`` the mirror that turns the signs of t' non-positive and ``W = D∘T⁻
 ``V = D(A)`` by ``t' <= 0`` keeps exactly the *window* of V at ``p = -t'`` (its voxels q >= p),
 shifted to the origin. So:
 
-- Query side, per item A and each of the 8 mirrors D: the hash of every window of V, as
-  separable suffix sums of ``w(q) = a^qx b^qy c^qz`` (mod 2^64, three cumulative sums) times
-  ``(a b c)^-p``; i.e. the window's polynomial hash *relative to its own corner*. Only *tight*
-  corners matter (those where the window touches all three of its near faces: each distinct
-  window is counted once, at its own minimum corner), found from suffix voxel counts.
-- Table side, per item B and each of the 48 transforms W: the hash of W(B) relative to its
-  bounding-box minimum.
+- Query side (:func:`query`), per item A and each of the 8 mirrors D: the hash of every window
+  of V, from suffix sums of ``w(q) = a^qx b^qy c^qz`` (mod 2^64) times ``(a b c)^-p``: the
+  window's polynomial hash *relative to its own corner*. Only *tight* corners matter (where the
+  window touches all three of its near faces: each distinct window once), found from suffix
+  voxel counts.
+- Index side (:func:`table_keys`), per item B and each transform W that can occur: the hash of
+  W(B) relative to its bounding-box minimum.
 
-A window hash equal to a table hash is a candidate; ``t' = lo(W(B)) - p`` and the counts
-``N(-t') == N(p)`` check that the translation drops nothing the window keeps. Every true
-match is found (at the mirror where t' <= 0 and the tight corner of what survives), and the
-chosen parent of every item is then verified exactly voxel by voxel; a hash collision only
-costs a rejected candidate. Items are scanned in sorted order in batches, and an item that has
-a parent leaves the table: later batches can only offer larger keys.
+A window hash equal to an index hash is a candidate; ``t' = lo(W(B)) - p`` and the counts
+``N(-t') == N(p)`` check that the translation drops nothing the window keeps. Every true match
+is found (at the mirror where t' <= 0 and the tight corner of what survives); the chosen parent
+of every item is verified voxel by voxel (:func:`best_verified`), so a hash collision only
+costs a rejected candidate.
 
-Cost: O(n · 8 · R³) for the windows and O(n · 48 · voxels) for the table, instead of the
-O(n · 48 · R³) hash probes of a search that transforms the query side.
+Items are *packed*: uint64 (n, 8^(L-2)), bit m of an item = the voxel whose Morton code in its
+(2^L)³ cell is m (the leaf masks of DESIGN §2 in child-path order). The kernels are compiled
+(numba, no GIL): per item they work in a few KiB of scratch, so a task's memory is its
+candidates, not items × windows.
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
-from functools import partial
-
 import numpy as np
+from numba import njit
 
-from search.cube_maps import AXIS_PERMS, COMPOSE, INVERSE, LINEAR, N_CUBE, map_coords
+from groups import CUBE_AXES, CUBE_SIGNS
+from search.cube_maps import AXIS_PERMS, COMPOSE, INVERSE, LINEAR, N_CUBE
 
-_U64 = np.uint64
 _BASES = (0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9)  # odd: invertible mod 2^64
 _MOD = 1 << 64
-_PREFILTER_BITS = 24
-_MAX_BATCH_ITEMS = 4096  # bounds the candidate lists of the small, heavily matching leaf level
+_U64 = np.uint64
+
+# the cube tables as small contiguous int64 arrays for the kernels
+_AXES = np.ascontiguousarray(CUBE_AXES, np.int64)  # (48, 3): out[i] = in[axes[i]]
+_FLIP = np.ascontiguousarray(CUBE_SIGNS < 0)  # (48, 3): then c -> r-1-c
+_PERMS = np.ascontiguousarray(AXIS_PERMS, np.int64)  # (6, 3)
+_COMPOSE = np.ascontiguousarray(COMPOSE, np.int64)
+_INVERSE = np.ascontiguousarray(INVERSE, np.int64)
+_LINEAR = np.ascontiguousarray(LINEAR, np.int64)
 
 
-@dataclass(frozen=True)
-class Parents:
-    """Parent of each item: index int64 (n,) into the items, cube id int64 (n,) of T,
-    translation int64 (n, 3) (x, y, z), key int64 (n,) (DESIGN §4 step 3)."""
-
-    index: np.ndarray
-    tid: np.ndarray
-    translation: np.ndarray
-    key: np.ndarray
+def powers(level: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis hash weights uint64 (3, r): a^k, b^k, c^k, and their inverses mod 2^64."""
+    r = 1 << level
+    fwd = np.array([[pow(b, e, _MOD) for e in range(r)] for b in _BASES], _U64)
+    inv = np.array([[pow(pow(b, -1, _MOD), e, _MOD) for e in range(r)] for b in _BASES], _U64)
+    return fwd, inv
 
 
-def _weights(r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-axis powers uint64 (3, r) (a^k, b^k, c^k), w[x, y, z] = a^x b^y c^z and its
-    inverse, uint64 (r, r, r), all mod 2^64."""
-    fwd = [np.array([pow(b, e, _MOD) for e in range(r)], _U64) for b in _BASES]
-    inv = [np.array([pow(pow(b, -1, _MOD), e, _MOD) for e in range(r)], _U64) for b in _BASES]
-    outer = lambda p: p[0][:, None, None] * p[1][None, :, None] * p[2][None, None, :]  # noqa: E731
-    return np.stack(fwd), outer(fwd), outer(inv)
+def morton_coords(level: int) -> np.ndarray:
+    """Voxel coordinates int64 (8^L, 3) of bit m of a packed item of ``level``: m's Morton
+    digits (bit 3k: x, 3k+1: y, 3k+2: z), as the leaf bits and child slots of DESIGN §2."""
+    m = np.arange(8**level, dtype=np.int64)
+    out = np.zeros((m.shape[0], 3), np.int64)
+    for k in range(level):
+        for axis in range(3):
+            out[:, axis] |= ((m >> (3 * k + axis)) & 1) << k
+    return out
+
+
+def pack_grids(grids: np.ndarray) -> np.ndarray:
+    """Bool grids (n, r, r, r) [item, x, y, z] -> packed items uint64 (n, r³/64)."""
+    n, r = grids.shape[0], grids.shape[1]
+    q = morton_coords(r.bit_length() - 1)
+    bits = grids[:, q[:, 0], q[:, 1], q[:, 2]]
+    packed = np.ascontiguousarray(np.packbits(bits, axis=1, bitorder="little"))
+    return packed.view("<u8").reshape(n, -1).astype(_U64)
 
 
 def key_of(pos, tid, t, level: int) -> np.ndarray:
@@ -78,213 +90,299 @@ def key_of(pos, tid, t, level: int) -> np.ndarray:
     return (((base << s | (t[:, 2] + r)) << s | (t[:, 1] + r)) << s) | (t[:, 0] + r)
 
 
-def _table(grids: np.ndarray, weights: np.ndarray, inverse: np.ndarray, members: np.ndarray):
-    """Hash of W(B) relative to its bounding-box minimum for the items ``members`` and every W:
-    (hash uint64, item int64, W int64, lo int64 (k, 3)), sorted by hash. The hash of W(B)
-    is Σ_q w(W(q)) times the inverse weight of lo(W(B)): one gather and one sum per W."""
-    r = grids.shape[1]
-    item, x, y, z = np.nonzero(grids[members])
-    starts = np.flatnonzero(np.r_[True, item[1:] != item[:-1]])
-    flat = (x.astype(np.int64) * r + y) * r + z
-    q = np.stack([x, y, z], 1).astype(np.int64)
-    lo, hi = np.minimum.reduceat(q, starts, axis=0), np.maximum.reduceat(q, starts, axis=0)
-    cells = np.stack(np.unravel_index(np.arange(r**3), (r, r, r)), 1)
-    w_flat, inv_flat = weights.reshape(-1), inverse.reshape(-1)
-    hashes, ws, los = [], [], []
-    for w in range(N_CUBE):
-        image = map_coords(cells, w, r)
-        image_flat = (image[:, 0] * r + image[:, 1]) * r + image[:, 2]
-        perm = AXIS_PERMS[w >> 3]
-        lo_w = np.where([(w >> a) & 1 for a in range(3)], r - 1 - hi[:, perm], lo[:, perm])
-        lo_flat = (lo_w[:, 0] * r + lo_w[:, 1]) * r + lo_w[:, 2]
-        hashes.append(np.add.reduceat(w_flat[image_flat[flat]], starts, dtype=_U64) * inv_flat[lo_flat])
-        ws.append(np.full(members.shape[0], w, np.int64))
-        los.append(lo_w)
-    h, ww, lo_all = np.concatenate(hashes), np.concatenate(ws), np.concatenate(los)
-    it = np.tile(members, N_CUBE)
-    o = np.argsort(h, kind="stable")
-    return h[o], it[o], ww[o], lo_all[o]
+def split_key(key: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Inverse of :func:`key_of`: (pos int64 (k,), cube id int64 (k,), translation int64 (k, 3))."""
+    r, s = 1 << level, level + 1
+    key = np.asarray(key, np.int64)
+    mask = (1 << s) - 1
+    t = np.stack([key & mask, (key >> s) & mask, (key >> 2 * s) & mask], 1) - r
+    return key >> (3 * s + 6), (key >> 3 * s) & 63, t
 
 
-def _scan(x: np.ndarray, axis: int, suffix: bool) -> np.ndarray:
-    """Sums over q >= p (suffix) or q <= p along one axis (wrapping for uint64)."""
-    if suffix:
-        return np.flip(np.cumsum(np.flip(x, axis), axis=axis, dtype=x.dtype), axis)
-    return np.cumsum(x, axis=axis, dtype=x.dtype)
+def table_transforms(cube_ids: np.ndarray) -> np.ndarray:
+    """The transforms W = D∘T⁻¹ (D one of the 8 mirrors, T in the group) under which items enter
+    the index: bool (48,). All 48 for S+A; 8 for the mirrors alone."""
+    t_inv = INVERSE[np.asarray(cube_ids, np.int64)]
+    out = np.zeros(N_CUBE, bool)
+    out[COMPOSE[np.arange(8)[:, None], t_inv[None, :]].ravel()] = True
+    return out
 
 
-def _mirrored_windows(g: np.ndarray, powers: np.ndarray, inverse: np.ndarray):
-    """Tight windows of the 8 mirrors D(g) of bool grids g (m, r, r, r).
-
-    Yields, per mirror d (sym bits), (flat cell index int64 (k,) into D(g) in D's frame, hash
-    uint64 (k,), suffix voxel counts int16 (m, r+1, r+1, r+1) in D's frame, zero past the far
-    faces). The mirrors share their passes: a window of D(g) is a suffix in D's frame, i.e. a
-    prefix along each mirrored axis of g, and the weight factorises per axis, so the x pass
-    serves 4 mirrors and the y pass 2 (14 cumulative sums per quantity instead of 24).
-    powers uint64 (3, r): a^k, b^k, c^k; inverse uint64 (r, r, r) in the frame's coordinates."""
-    m, r = g.shape[0], g.shape[1]
-    shapes = [(1, r, 1, 1), (1, 1, r, 1), (1, 1, 1, r)]
-    factor = lambda axis, mirrored: (powers[axis][::-1] if mirrored else powers[axis]).reshape(shapes[axis])  # noqa: E731
-    ones = g.astype(np.int16)
-    inv_flat = inverse.reshape(-1)
-    for dx in (0, 1):
-        hx = _scan(np.where(g, factor(0, dx), _U64(0)), 1, not dx)
-        cx = _scan(ones, 1, not dx)
-        for dy in (0, 1):
-            hy = _scan(hx * factor(1, dy), 2, not dy)
-            cy = _scan(cx, 2, not dy)
-            for dz in (0, 1):
-                hz = _scan(hy * factor(2, dz), 3, not dz)
-                flips = tuple(1 + a for a, bit in enumerate((dx, dy, dz)) if bit)
-                counts = np.zeros((m, r + 1, r + 1, r + 1), np.int16)
-                counts[:, :r, :r, :r] = np.flip(_scan(cy, 3, not dz), flips) if flips else _scan(cy, 3, not dz)
-                c = counts[:, :r, :r, :r]
-                tight = (c > counts[:, 1:, :r, :r]) & (c > counts[:, :r, 1:, :r]) & (c > counts[:, :r, :r, 1:])
-                cell = np.flatnonzero(tight)
-                gi, x, y, z = np.unravel_index(cell, (m, r, r, r))
-                x, y, z = (r - 1 - x if dx else x), (r - 1 - y if dy else y), (r - 1 - z if dz else z)
-                h = hz.reshape(-1)[((gi * r + x) * r + y) * r + z] * inv_flat[cell % r**3]
-                yield dx | dy << 1 | dz << 2, cell, h, counts
+@njit(cache=True, nogil=True)
+def item_stats(items, coords):
+    """Voxel count int32 (n,), bounding box lo, hi uint8 (n, 3) of packed items (n, B)."""
+    n, blocks = items.shape
+    nvox = np.zeros(n, np.int32)
+    lo = np.full((n, 3), 255, np.uint8)
+    hi = np.zeros((n, 3), np.uint8)
+    for k in range(n):
+        for c in range(blocks):
+            m = items[k, c]
+            j = 0
+            while m:
+                if m & _U64(1):
+                    nvox[k] += 1
+                    for axis in range(3):
+                        v = coords[c * 64 + j, axis]
+                        lo[k, axis] = min(lo[k, axis], v)
+                        hi[k, axis] = max(hi[k, axis], v)
+                m >>= _U64(1)
+                j += 1
+    return nvox, lo, hi
 
 
-def _verify(grids, voxels, starts, a, tid, t, b) -> np.ndarray:
-    """Exact check of ``grids[b] == translate(T(grids[a]), t)`` for k candidates, bool (k,).
-    voxels int64 (V, 3) of all items, item i's at starts[i]:starts[i+1]."""
-    r = grids.shape[1]
-    counts = starts[a + 1] - starts[a]
-    rep = np.repeat(np.arange(a.shape[0]), counts)
-    first = np.repeat(starts[a], counts)
-    q = voxels[first + np.arange(rep.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)]
-    out = np.empty_like(q)
-    for w in np.unique(tid):
-        sel = tid[rep] == w
-        out[sel] = map_coords(q[sel], int(w), r)
-    out += t[rep]
-    inside = np.all((out >= 0) & (out < r), axis=1)
-    hit = np.zeros(rep.shape[0], bool)
-    oi = out[inside]
-    hit[inside] = grids[b[rep[inside]], oi[:, 0], oi[:, 1], oi[:, 2]]
-    kept = np.bincount(rep[inside], minlength=a.shape[0])
-    good = np.bincount(rep[hit], minlength=a.shape[0])
-    target = starts[b + 1] - starts[b]
-    return (kept == good) & (good == target)
+@njit(cache=True, nogil=True, inline="always")
+def _voxels(row, coords, out):
+    """Coordinates of a packed item's voxels into out (>= nvox, 3); returns the count."""
+    k = 0
+    for c in range(row.shape[0]):
+        m = row[c]
+        j = 0
+        while m:
+            if m & _U64(1):
+                out[k, 0] = coords[c * 64 + j, 0]
+                out[k, 1] = coords[c * 64 + j, 1]
+                out[k, 2] = coords[c * 64 + j, 2]
+                k += 1
+            m >>= _U64(1)
+            j += 1
+    return k
 
 
-def find_parents(grids: np.ndarray, batch_cells: int = 1 << 22) -> Parents:
-    """Parents of bool grids (n, r, r, r) [item, x, y, z] under cube transforms and
-    destructive translations, all items non-empty (module docstring). Exact."""
-    n, r = grids.shape[0], grids.shape[1]
-    level = r.bit_length() - 1
-    if n == 0:
-        z = np.zeros(0, np.int64)
-        return Parents(z, z, np.zeros((0, 3), np.int64), z)
-    powers, weights, inverse = _weights(r)
-    nvox = grids.reshape(n, -1).sum(1)
-    if np.any(nvox == 0):
-        raise ValueError("translation search needs non-empty items")
-    order = np.lexsort((np.arange(n), -nvox))
-    pos = np.empty(n, np.int64)
-    pos[order] = np.arange(n)
-    item, x, y, z = np.nonzero(grids)
-    voxels = np.stack([x, y, z], 1).astype(np.int64)
-    starts = np.searchsorted(item, np.arange(n + 1))
-
-    index, tids, trans = np.arange(n), np.zeros(n, np.int64), np.zeros((n, 3), np.int64)
-    keys = key_of(pos, tids, trans, level)  # identity: every item is a candidate for itself
-    open_ = np.ones(n, bool)  # no parent found yet
-    t_hash, t_item, t_w, t_lo = _table(grids, weights, inverse, np.arange(n))
-    full = max(64, min(_MAX_BATCH_ITEMS, batch_cells // r**3))
-    batch = 64  # a small first batch: the largest items match many small ones
-    start = 0
-    workers = max(1, min(4, os.cpu_count() or 1))
-    pool = ThreadPoolExecutor(workers)  # numpy releases the GIL in the large array operations
-    while start < n:
-        stop = min(n, start + batch)
-        a_items = order[start:stop]
-        live = open_[t_item] & (pos[t_item] > start)  # the rest can only keep their own key
-        if not live.all():
-            t_hash, t_item, t_w, t_lo = t_hash[live], t_item[live], t_w[live], t_lo[live]
-        if t_hash.shape[0] == 0:
-            break
-        present = np.zeros(1 << _PREFILTER_BITS, bool)  # cheap first tests before the binary search:
-        present[t_hash >> _U64(64 - _PREFILTER_BITS)] = True  # the hash's top bits,
-        sizes = np.zeros(r**3 + 1, bool)  # and the window's voxel count
-        sizes[nvox[t_item]] = True
-        table = (t_hash, t_item, t_w, t_lo, present, sizes)
-        chunks = np.array_split(a_items, min(workers, max(1, a_items.shape[0] // 16)))
-        offer = partial(_batch_candidates, pos=pos, open_=open_, powers=powers, inverse=inverse, table=table)
-        parts = list(pool.map(lambda c, offer=offer: offer(grids[c], c, level=level), chunks))
-        parts = [c for c in parts if c is not None]
-        cand = tuple(np.concatenate(c) for c in zip(*parts, strict=True)) if parts else None
-        if cand is not None:
-            found = _choose(grids, voxels, starts, cand)
-            for arr, val in zip((index, tids, trans, keys), found[1:], strict=True):
-                arr[found[0]] = val
-            open_[found[0]] = False
-        start = stop
-        batch = full
-    pool.shutdown()
-    return Parents(index, tids, trans, keys)
+@njit(cache=True, nogil=True, inline="always")
+def _lo_w(lo, hi, b, w, r, perms, out):
+    """Bounding-box minimum of W(B), from B's box (the max corner maps onto mirrored axes)."""
+    p = perms[w >> 3]
+    for i in range(3):
+        if (w >> i) & 1:
+            out[i] = r - 1 - np.int64(hi[b, p[i]])
+        else:
+            out[i] = np.int64(lo[b, p[i]])
 
 
-def _batch_candidates(g, a_items, pos, open_, powers, inverse, table, level):
-    """All hash candidates (b, a, T, t, key) offered by the items a_items (grids g)."""
-    t_hash, t_item, t_w, t_lo, present, sizes = table
-    r = g.shape[1]
-    cells = np.stack(np.unravel_index(np.arange(r**3), (r, r, r)), 1).astype(np.int64)
-    out = []
-    for d, cell, h, counts in _mirrored_windows(g, powers, inverse):
-        gi, corner = np.divmod(cell, r**3)
-        maybe = sizes[counts.reshape(-1)[_padded_cell(gi, cells[corner], r)]]
-        maybe[maybe] = present[h[maybe] >> _U64(64 - _PREFILTER_BITS)]
-        cell, h = cell[maybe], h[maybe]
-        lo_i = np.searchsorted(t_hash, h, "left")
-        hi_i = np.searchsorted(t_hash, h, "right")
-        cnt = hi_i - lo_i
-        if not cnt.any():
+@njit(cache=True, nogil=True)
+def table_keys(items, start, stop, coords, lo, hi, allowed_w, fwd, level):
+    """Index rows of the items start..stop (rank order) under every allowed W: keys uint64
+    (stop-start, |W|) = the hash of W(B) relative to its box minimum, its low 3L bits replaced
+    by that minimum (x, y, z, 3L bits: :func:`box_code`), and entries int64 ``rank·48 + W``."""
+    r = 1 << level
+    ws = np.flatnonzero(allowed_w)
+    keys = np.empty((stop - start, ws.shape[0]), np.uint64)
+    entries = np.empty((stop - start, ws.shape[0]), np.int64)
+    vox = np.empty((r * r * r, 3), np.int64)
+    lw = np.empty(3, np.int64)
+    low = _U64(3 * level)
+    for k in range(start, stop):
+        nv = _voxels(items[k], coords, vox)
+        for wi in range(ws.shape[0]):
+            w = ws[wi]
+            _lo_w(lo, hi, k, w, r, _PERMS, lw)
+            h = _U64(0)
+            for v in range(nv):
+                o0, o1, o2 = vox[v, _AXES[w, 0]], vox[v, _AXES[w, 1]], vox[v, _AXES[w, 2]]
+                if _FLIP[w, 0]:
+                    o0 = r - 1 - o0
+                if _FLIP[w, 1]:
+                    o1 = r - 1 - o1
+                if _FLIP[w, 2]:
+                    o2 = r - 1 - o2
+                h += fwd[0, o0 - lw[0]] * fwd[1, o1 - lw[1]] * fwd[2, o2 - lw[2]]
+            code = (lw[0] << (2 * level)) | (lw[1] << level) | lw[2]
+            keys[k - start, wi] = ((h >> low) << low) | _U64(code)
+            entries[k - start, wi] = k * N_CUBE + w
+    return keys, entries
+
+
+@njit(cache=True, nogil=True)
+def query(
+    items, a_start, a_stop, coords, nvox, open_, seen, allowed_t, fwd, inv, level,
+    keys, entries, directory, dir_shift, out_b, out_key, count,
+):  # fmt: skip
+    """Candidates offered by the items a_start..a_stop (rank order) to the open items of the
+    index (``keys`` sorted, ``entries`` beside them, :func:`table_keys`;
+    ``directory[h >> dir_shift]`` .. ``[+1]`` bounds the keys whose hash starts with those
+    bits). Appends (b int32, key int64) to out_b/out_key from ``count`` on.
+
+    A window at p of D(A) with c voxels matches W(B) with box minimum l when the hashes agree
+    and the translation t' = l - p drops nothing the window keeps: the region of D(A) at p - l
+    holds c voxels too. Those l form a down-set of [0, p] (a smaller l keeps a smaller region),
+    and the keys of a hash ascend by l (x first), so each x of the down-set is one short run.
+
+    A candidate also needs rank(A) < rank(B), B open, and T allowed; ``seen[b]`` (per task, zero
+    at first) keeps only the candidates of the first A that offers any to b: a later A can only
+    offer larger keys, unless all of the first one's fail verification, which the caller then
+    repeats with an empty ``seen`` (all candidates).
+
+    Returns (count, next A: a_stop when all were done, else the A whose candidates did not fit,
+    entries passed over because their item was closed or earlier)."""
+    r = 1 << level
+    s = level + 1
+    r1 = r + 1
+    vox = np.empty((r * r * r, 3), np.int64)
+    hsum = np.zeros((r1, r1, r1), np.uint64)
+    csum = np.zeros((r1, r1, r1), np.int32)
+    tp = np.empty(3, np.int64)
+    cap = out_b.shape[0]
+    dead = 0
+    low = _U64(3 * level)
+    lmask = (1 << level) - 1
+    shift = _U64(dir_shift)
+    track = seen.shape[0] > 0
+    for a in range(a_start, a_stop):
+        before = count
+        nv = _voxels(items[a], coords, vox)
+        for d in range(8):
+            hsum[:] = 0
+            csum[:] = 0
+            for v in range(nv):  # V = D(A) in D's frame
+                x, y, z = vox[v, 0], vox[v, 1], vox[v, 2]
+                if d & 1:
+                    x = r - 1 - x
+                if d & 2:
+                    y = r - 1 - y
+                if d & 4:
+                    z = r - 1 - z
+                hsum[x, y, z] = fwd[0, x] * fwd[1, y] * fwd[2, z]
+                csum[x, y, z] = 1
+            for x in range(r - 1, -1, -1):  # suffix sums over q >= p, zero past the far faces
+                for y in range(r - 1, -1, -1):
+                    for z in range(r - 1, -1, -1):
+                        hsum[x, y, z] += hsum[x, y, z + 1]
+                        csum[x, y, z] += csum[x, y, z + 1]
+                    for z in range(r):
+                        hsum[x, y, z] += hsum[x, y + 1, z]
+                        csum[x, y, z] += csum[x, y + 1, z]
+                for y in range(r):
+                    for z in range(r):
+                        hsum[x, y, z] += hsum[x + 1, y, z]
+                        csum[x, y, z] += csum[x + 1, y, z]
+            for px in range(r):
+                for py in range(r):
+                    for pz in range(r):
+                        c = csum[px, py, pz]
+                        if (
+                            c == 0
+                            or c == csum[px + 1, py, pz]
+                            or c == csum[px, py + 1, pz]
+                            or c == csum[px, py, pz + 1]
+                        ):
+                            continue  # not tight: the same window sits at a higher corner
+                        h = hsum[px, py, pz] * inv[0, px] * inv[1, py] * inv[2, pz]
+                        target = (h >> low) << low
+                        top = h >> shift
+                        first, end = directory[top], directory[top + 1]
+                        if first == end:
+                            continue
+                        lx = 0
+                        while lx <= px and csum[px - lx, py, pz] == c:
+                            ly = 0  # the down-set's extent in y at this x
+                            while ly < py and csum[px - lx, py - ly - 1, pz] == c:
+                                ly += 1
+                            run = target | _U64(lx << (2 * level))
+                            stop_key = run | _U64((ly << level) | lmask)
+                            lo_i, hi_i = first, end
+                            while lo_i < hi_i:  # the first key >= run
+                                mid = (lo_i + hi_i) >> 1
+                                if keys[mid] < run:
+                                    lo_i = mid + 1
+                                else:
+                                    hi_i = mid
+                            e = lo_i
+                            while e < end and keys[e] <= stop_key:
+                                code = np.int64(keys[e] & _U64((1 << (3 * level)) - 1))
+                                ent = np.int64(entries[e])
+                                e += 1
+                                q0, q1, q2 = px - lx, py - ((code >> level) & lmask), pz - (code & lmask)  # -t'
+                                if q2 < 0 or csum[q0, q1, q2] != c:
+                                    continue  # the translation keeps voxels outside the window
+                                b = ent // N_CUBE
+                                if b <= a or not open_[b]:
+                                    dead += 1
+                                    continue
+                                if nvox[b] != c or (track and seen[b] != 0 and seen[b] != a + 1):
+                                    continue
+                                tp[0], tp[1], tp[2] = -q0, -q1, -q2
+                                w = ent - b * N_CUBE
+                                wi = _INVERSE[w]
+                                tid = _COMPOSE[wi, d]  # T = W⁻¹ ∘ D
+                                if not allowed_t[tid]:
+                                    continue
+                                if count == cap:  # full: undo this A, the caller drains and resumes at it
+                                    if track:
+                                        for i in range(before, count):
+                                            seen[out_b[i]] = 0
+                                    return before, a, dead
+                                t0 = _LINEAR[wi, 0, 0] * tp[0] + _LINEAR[wi, 0, 1] * tp[1] + _LINEAR[wi, 0, 2] * tp[2]
+                                t1 = _LINEAR[wi, 1, 0] * tp[0] + _LINEAR[wi, 1, 1] * tp[1] + _LINEAR[wi, 1, 2] * tp[2]
+                                t2 = _LINEAR[wi, 2, 0] * tp[0] + _LINEAR[wi, 2, 1] * tp[1] + _LINEAR[wi, 2, 2] * tp[2]
+                                base = (a << 6) | tid
+                                out_key[count] = (((base << s | (t2 + r)) << s | (t1 + r)) << s) | (t0 + r)
+                                out_b[count] = b
+                                count += 1
+                                if track:
+                                    seen[b] = a + 1
+                            lx += 1
+    return count, a_stop, dead
+
+
+@njit(cache=True, nogil=True)
+def _matches(items, a, b, tid, t0, t1, t2, r, coords, nvox, vox):
+    """Exact: ``items[b] == translate(T(items[a]), t)`` (bit m of a packed item: coords[m])."""
+    nv = _voxels(items[a], coords, vox)
+    inside = 0
+    for v in range(nv):
+        q0, q1, q2 = vox[v, _AXES[tid, 0]], vox[v, _AXES[tid, 1]], vox[v, _AXES[tid, 2]]
+        if _FLIP[tid, 0]:
+            q0 = r - 1 - q0
+        if _FLIP[tid, 1]:
+            q1 = r - 1 - q1
+        if _FLIP[tid, 2]:
+            q2 = r - 1 - q2
+        q0, q1, q2 = q0 + t0, q1 + t1, q2 + t2
+        if q0 < 0 or q1 < 0 or q2 < 0 or q0 >= r or q1 >= r or q2 >= r:
             continue
-        rep = np.repeat(np.arange(h.shape[0]), cnt)
-        ent = np.repeat(lo_i, cnt) + np.arange(rep.shape[0]) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        gi, corner = np.divmod(cell[rep], r**3)
-        corner = cells[corner]
-        a = a_items[gi]
-        b = t_item[ent]
-        tp = t_lo[ent] - corner  # t' of W(B) = translate(D(A), t')
-        keep = open_[b] & (pos[a] < pos[b]) & np.all(tp <= 0, axis=1)
-        ent, gi, corner, a, b, tp = ent[keep], gi[keep], corner[keep], a[keep], b[keep], tp[keep]
-        # the translation keeps the window at -t'; it must hold no more voxels than the tight one
-        cf = counts.reshape(-1)
-        same = cf[_padded_cell(gi, -tp, r)] == cf[_padded_cell(gi, corner, r)]
-        ent, a, b, tp = ent[same], a[same], b[same], tp[same]
-        w = t_w[ent]
-        winv = INVERSE[w]
-        tid = COMPOSE[winv, d]  # T = W⁻¹ ∘ D
-        t = np.einsum("kij,kj->ki", LINEAR[winv], tp)
-        out.append((b, a, tid, t, key_of(pos[a], tid, t, level)))
-    if not out:
-        return None
-    return tuple(np.concatenate(c) for c in zip(*out, strict=True))
+        m = 0  # the Morton code of q
+        for k in range(12):
+            if (1 << k) >= r:
+                break
+            m |= ((q0 >> k) & 1) << (3 * k) | ((q1 >> k) & 1) << (3 * k + 1) | ((q2 >> k) & 1) << (3 * k + 2)
+        if not (items[b, m >> 6] >> _U64(m & 63)) & _U64(1):
+            return False
+        inside += 1
+    return inside == nvox[b]
 
 
-def _padded_cell(grid: np.ndarray, q: np.ndarray, r: int) -> np.ndarray:
-    """Flat index of cell q (k, 3) of grid k in the (r+1)³ padded count arrays."""
-    return ((grid * (r + 1) + q[:, 0]) * (r + 1) + q[:, 1]) * (r + 1) + q[:, 2]
-
-
-def _choose(grids, voxels, starts, cand):
-    """Per item b the smallest-key candidate that passes the exact check."""
-    b, a, tid, t, key = cand
-    o = np.lexsort((key, b))
-    b, a, tid, t, key = b[o], a[o], tid[o], t[o], key[o]
-    done = []
-    alive = np.ones(b.shape[0], bool)
-    while alive.any():
-        idx = np.flatnonzero(alive)
-        first = idx[np.r_[True, b[idx][1:] != b[idx][:-1]]]
-        ok = _verify(grids, voxels, starts, a[first], tid[first], t[first], b[first])
-        done.append(first[ok])
-        alive[first] = False
-        settled = np.isin(b, b[first[ok]])
-        alive &= ~settled
-    sel = np.concatenate(done) if done else np.zeros(0, np.int64)
-    return b[sel], a[sel], tid[sel], t[sel], key[sel]
+@njit(cache=True, nogil=True)
+def best_verified(items, cand_b, cand_key, coords, nvox, level):
+    """Per item b, the smallest candidate key that passes the exact check. Candidates sorted by
+    (b, key). Returns (b int32 (k,), key int64 (k,), b's whose candidates all failed int32)."""
+    r = 1 << level
+    s = level + 1
+    mask = (1 << s) - 1
+    vox = np.empty((r * r * r, 3), np.int64)
+    n = cand_b.shape[0]
+    out_b = np.empty(n, np.int32)
+    out_key = np.empty(n, np.int64)
+    failed = np.empty(n, np.int32)
+    k = f = 0
+    i = 0
+    while i < n:
+        b = cand_b[i]
+        j = i
+        while j < n and cand_b[j] == b:
+            j += 1
+        ok = False
+        for c in range(i, j):
+            key = cand_key[c]
+            t0, t1, t2 = (key & mask) - r, ((key >> s) & mask) - r, ((key >> 2 * s) & mask) - r
+            tid = (key >> 3 * s) & 63
+            if _matches(items, key >> (3 * s + 6), b, tid, t0, t1, t2, r, coords, nvox, vox):
+                out_b[k], out_key[k] = b, key
+                k += 1
+                ok = True
+                break
+        if not ok:
+            failed[f] = b
+            f += 1
+        i = j
+    return out_b[:k], out_key[:k], failed[:f]

@@ -1,14 +1,12 @@
 """Level-2 translation search (§4.2): the exhaustive search against the authors' counts and a
 direct brute force on tiny sets; the contracts of the S+A+T builder and of its decoding step."""
 
-import inspect
-
 import numpy as np
 import pytest
 from conftest import REFERENCE, need
 from translation_oracle import level2_translation_count, translation_parents
 
-from groups import named_group
+from groups import PermutationGroup, named_group
 from tsvdag import Bricks, TsvdagInputError, build_dag, morton, read_svo
 from tsvdag.transform_dag import expand_transform_dag
 from tsvdag.translation_dag import build_translation_dag, resolve_translations
@@ -81,16 +79,22 @@ def _shifted_copies() -> Bricks:
     return Bricks.from_dense(grid)
 
 
-def test_the_translation_dag_is_over_all_48_cube_transforms():
-    """The search combines offsets with all 48 cube transforms, so there is no group to choose:
-    the result is over S+A, and the builder takes no group argument."""
+def test_the_translation_dag_over_any_cube_subgroup():
+    """S+A by default; over a subgroup (S, A, a group of order 2) the offsets combine with that
+    group's transforms only: every stored transform is the group's, the decode is exact, and the
+    smaller group never finds more matches than S+A."""
     bricks = _shifted_copies()
     dag = build_translation_dag(bricks, 4)
     assert dag.group == named_group("SA") and dag.translation_level == 4
     assert any(np.any(t != 0) for t in dag.translation)
-    assert "group" not in inspect.signature(build_translation_dag).parameters
-    with pytest.raises(TypeError):
-        build_translation_dag(bricks, 4, group=named_group("S"))
+    for group in (named_group("S"), named_group("A"), PermutationGroup.from_generators([7], name="xyz mirror")):
+        sub = build_translation_dag(bricks, 4, group=group)
+        assert sub.group == group
+        assert all(t.max(initial=0) < group.order for t in sub.child_transform)
+        assert expand_transform_dag(resolve_translations(sub)).equals(bricks)
+        assert all(a >= b for a, b in zip(sub.level_counts(), dag.level_counts(), strict=True))
+    with pytest.raises(TsvdagInputError, match="not a subgroup of the 48 cube transforms"):
+        build_translation_dag(bricks, 4, group=named_group("all"))
     with pytest.raises(TsvdagInputError, match="translation level"):
         build_translation_dag(bricks, 5)
 

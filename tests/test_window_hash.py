@@ -8,7 +8,8 @@ from translation_oracle import translation_parents
 
 from groups import named_group
 from search.cube_maps import COMPOSE, INVERSE, LINEAR, map_coords, transform_grids
-from search.window_hash import find_parents, key_of
+from search.parent_search import find_parents
+from search.window_hash import key_of
 from tsvdag import read_svo
 from tsvdag.dag import expand
 from tsvdag.transform_dag import expand_transform_dag
@@ -34,9 +35,9 @@ def _random_items(rng, r: int, n_base: int, n_derived: int, density: float) -> n
     return grids[np.sort(first)][rng.permutation(len(first))]
 
 
-def _brute_force(grids: np.ndarray) -> np.ndarray:
-    """Smallest key over every (A, T, t) with grids[b] == translate(T(grids[A]), t), by direct
-    comparison of every translated image with every item."""
+def _brute_force(grids: np.ndarray, cube_ids=range(48)) -> np.ndarray:
+    """Smallest key over every (A, T, t) with grids[b] == translate(T(grids[A]), t), T among
+    ``cube_ids``, by direct comparison of every translated image with every item."""
     n, r = grids.shape[0], grids.shape[1]
     level = r.bit_length() - 1
     count = grids.reshape(n, -1).sum(1)
@@ -50,7 +51,7 @@ def _brute_force(grids: np.ndarray) -> np.ndarray:
     offsets = np.stack(np.meshgrid(*[np.arange(-r + 1, r)] * 3, indexing="ij"), -1).reshape(-1, 3)
     best = np.full(n, np.iinfo(np.int64).max)
     for a in range(n):
-        for tid in range(48):
+        for tid in cube_ids:
             img = np.repeat(np.ascontiguousarray(transform_grids(grids[a : a + 1], tid)), len(offsets), 0)
             moved = as_void(
                 np.packbits(
@@ -91,6 +92,18 @@ def test_fast_search_equals_brute_force(r, seed):
     parents = find_parents(grids)
     assert np.unique(parents.index).size < len(grids)  # the copies found parents: a real check
     assert np.array_equal(parents.key, _brute_force(grids))
+    moved = translate_grids(grids[parents.index], parents.tid, parents.translation)
+    assert np.array_equal(moved, grids)
+
+
+@pytest.mark.parametrize("cube_ids", [[0, 1, 2, 3, 4, 5, 6, 7], [0, 8, 16, 24, 32, 40], [0, 7]])
+def test_fast_search_over_a_subgroup_equals_brute_force(cube_ids):
+    """Mirrors (S), axis permutations (A), and {identity, xyz mirror}: only the group's
+    transforms are tried, so the keys are the brute force's over those transforms."""
+    grids = _random_items(np.random.default_rng(9), 4, 8, 14, 0.3)
+    parents = find_parents(grids, np.array(cube_ids))
+    assert np.isin(parents.tid, cube_ids).all()
+    assert np.array_equal(parents.key, _brute_force(grids, cube_ids))
     moved = translate_grids(grids[parents.index], parents.tid, parents.translation)
     assert np.array_equal(moved, grids)
 

@@ -28,7 +28,6 @@ import hashlib
 import json
 import os
 import shutil
-import threading
 import time
 import uuid
 from collections.abc import Callable, Sequence
@@ -40,6 +39,7 @@ import numpy as np
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution, root_level
 from tsvdag.dag import SVDAG, build_svdag, level_bar
+from tsvdag.engine import Engine, MemorySampler
 from tsvdag.errors import TsvdagInputError
 from tsvdag.inputs import ARRAY_SUFFIXES, SCENE_PREFIX, load_input
 from tsvdag.meshio import load_mesh
@@ -200,123 +200,6 @@ def mesh_tile_task(
     return _store_tile(work_dir, tile, summary), (None if work_dir else tile), (local if keep_bricks else None)
 
 
-def _worker_peak() -> tuple[int, float]:
-    return os.getpid(), peak_rss_mb()
-
-
-# ---- schedulers ---------------------------------------------------------------------------------
-
-
-class _Engine:
-    """Runs the tile tasks on the chosen Dask scheduler; ``pids`` are the local processes whose
-    memory counts (this one and a LocalCluster's workers)."""
-
-    def __init__(self, scheduler: str, workers: int | None, tasks: int):
-        self.scheduler = scheduler
-        self.client = None
-        self.cluster = None
-        self.dashboard = None
-        self.workers = workers or (os.cpu_count() or 1)
-        self.pids = [os.getpid()]
-        if tasks <= 1 or scheduler in ("synchronous", "threads"):
-            self.kind = "synchronous" if tasks <= 1 else scheduler
-            return
-        from distributed import Client, LocalCluster  # dask.distributed starts in ~1 s; one-tile jobs skip it
-
-        if scheduler == "local":
-            memory = _machine_memory() / self.workers
-            self.cluster = LocalCluster(
-                n_workers=self.workers,
-                threads_per_worker=1,
-                processes=True,
-                memory_limit=int(memory * 0.9),
-                dashboard_address=":0",
-                silence_logs=50,
-            )
-            self.client = Client(self.cluster)
-            # the workers and their nanny processes (the scheduler runs in this process)
-            self.pids += [pid for _, pid in sorted(self.client.run(os.getpid).items())]
-            self.pids += sorted(set(self.client.run(os.getppid).values()) - {os.getpid()})
-        elif scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
-            self.client = Client(scheduler, timeout=30)
-        else:
-            raise TsvdagInputError(
-                f"unknown scheduler {scheduler!r}: use local, threads, synchronous or a tcp://HOST:PORT address"
-            )
-        self.kind = scheduler
-        self.dashboard = self.client.dashboard_link
-
-    def map(self, fn: Callable, calls: list[tuple], on_done: Callable) -> list:
-        """fn(*args) for each args of ``calls``; ``on_done(result)`` as each finishes."""
-        if not calls:
-            return []
-        if self.kind == "synchronous" and self.client is None and len(calls) == 1:
-            out = [fn(*calls[0])]
-            on_done(out[0])
-            return out
-        if self.client is None:
-            import dask
-            from dask.callbacks import Callback
-
-            class Progress(Callback):
-                def _posttask(self, key, result, dsk, state, worker_id):
-                    on_done(result)
-
-            tasks = [dask.delayed(fn, pure=False)(*args) for args in calls]
-            with Progress():
-                return list(dask.compute(*tasks, scheduler=self.kind, num_workers=self.workers))
-        from distributed import as_completed
-
-        futures = [self.client.submit(fn, *args, pure=False) for args in calls]
-        for fut in as_completed(futures):
-            on_done(fut.result())
-        return [f.result() for f in futures]
-
-    def worker_peaks(self) -> list[float]:
-        if self.client is None:
-            return []
-        return [mb for _, mb in sorted(self.client.run(_worker_peak).values())]
-
-    def close(self) -> None:
-        if self.client is not None:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-
-def _machine_memory() -> float:
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 8 * 2**30
-
-
-class _MemorySampler:
-    """Peak of the summed resident memory of local processes, sampled every 0.2 s."""
-
-    def __init__(self, pids: list[int]):
-        self.pids, self.peak = pids, 0.0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        while not self._stop.wait(0.2):
-            total = 0
-            for pid in self.pids:
-                try:
-                    with open(f"/proc/{pid}/statm") as f:
-                        total += int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-                except (OSError, ValueError, IndexError):
-                    continue
-            self.peak = max(self.peak, total / 2**20)
-
-    def stop(self) -> float:
-        self._stop.set()
-        self._thread.join()
-        return self.peak
-
-
 # ---- the build ----------------------------------------------------------------------------------
 
 
@@ -376,8 +259,8 @@ def build_svdag_tiled(
     calls = [common + (k, origins[k], near[k], keep) for k in todo if k not in done]
     timings["plan"] = time.perf_counter() - t0
 
-    engine = _Engine(scheduler, workers, len(calls))
-    sampler = _MemorySampler(engine.pids)
+    engine = Engine(scheduler, workers, len(calls))
+    sampler = MemorySampler(engine.pids)
     in_memory: dict[int, tuple] = {}
     try:
         if engine.dashboard and on_cluster is not None:

@@ -7,7 +7,8 @@ node order (an ``.svo`` file's order is kept):
    lowest-index original SVDAG member (``TransformDAG.source_index``).
 2. Top-down for L = N..2: the items are the original level-L SVDAG items that the kept
    level-(L+1) nodes reference, in ascending original index.
-3. Every item points to its parent (:func:`search.window_hash.find_parents`): the smallest key
+3. Every item points to its parent (:mod:`search.parent_search`, run by
+   :mod:`tsvdag.translation_search`): the smallest key
    among all (A, T, t) with ``item == translate(T(A), t)``; the kept set U = the distinct
    parents, numbered in ascending original index; the kept items' children form level L-1.
 
@@ -22,13 +23,13 @@ import numpy as np
 from groups import named_group
 from search.cube_maps import transform_grids
 from search.stabilizers import Stabilizers
-from search.window_hash import find_parents
-from tsvdag import morton
+from search.window_hash import morton_coords
 from tsvdag.bricks import Bricks
 from tsvdag.construction_order import canonical_leaf_bytes, level_orders
-from tsvdag.dag import EMPTY, SVDAG, build_svdag, level_bar
+from tsvdag.dag import EMPTY, SVDAG, build_svdag
 from tsvdag.errors import TsvdagInputError
 from tsvdag.transform_dag import TransformDAG, build_transform_dag
+from tsvdag.translation_search import Runner, SearchOptions, level_parents
 
 MAX_TRANSLATION_LEVEL = 4
 
@@ -45,18 +46,20 @@ def _leaf_paths(svdag: SVDAG, level: int, items: np.ndarray) -> np.ndarray:
     return idx
 
 
+def item_masks(svdag: SVDAG, level: int, items: np.ndarray, step: int = 1 << 16) -> np.ndarray:
+    """The level-``level`` items packed: uint64 (n, 8^(level-2)), their leaf masks in child-path
+    order (bit m of an item = the voxel of Morton code m in its cell; zero where empty), built
+    ``step`` items at a time."""
+    out = np.zeros((items.shape[0], 8 ** (level - 2)), np.uint64)
+    leaves = np.append(svdag.leaves, np.uint64(0))  # EMPTY (-1) reads the appended zero
+    for a in range(0, items.shape[0], step):
+        out[a : a + step] = leaves[_leaf_paths(svdag, level, items[a : a + step])]
+    return out
+
+
 def _block_layout(level: int) -> np.ndarray:
-    """Flat voxel index (x·r² + y·r + z) of bit j of block c, int64 (8^(level-2)·64,)."""
-    r = 1 << level
-    blocks = 8 ** (level - 2)
-    origin = np.zeros((blocks, 3), np.int64)
-    c = np.arange(blocks)
-    for depth in range(level - 2):  # path digit `depth` selects an octant of size r >> (depth+1)
-        digit = (c // 8 ** (level - 3 - depth)) % 8
-        half = r >> (depth + 1)
-        origin += np.stack([digit & 1, digit >> 1 & 1, digit >> 2 & 1], 1) * half
-    q = origin[:, None, :] + morton.LEAF_OFFSETS[None, :, :].astype(np.int64)
-    q = q.reshape(-1, 3)
+    """Flat voxel index (x·r² + y·r + z) of bit m of a packed item, int64 (8^level,)."""
+    q, r = morton_coords(level), 1 << level
     return (q[:, 0] * r + q[:, 1]) * r + q[:, 2]
 
 
@@ -67,7 +70,8 @@ def item_grids(svdag: SVDAG, level: int, items: np.ndarray) -> np.ndarray:
 
 
 def _grids_of_blocks(masks: np.ndarray, level: int) -> np.ndarray:
-    """Leaf masks uint64 (n, 8^(level-2)) in child-path order -> bool (n, r, r, r) [x, y, z]."""
+    """Packed items uint64 (n, 8^(level-2)) (leaf masks in child-path order) -> bool
+    (n, r, r, r) [x, y, z]."""
     r = 1 << level
     as_bytes = masks.astype("<u8").view(np.uint8).reshape(masks.shape[0], 8 * masks.shape[1])
     bits = np.unpackbits(as_bytes, axis=1, bitorder="little")
@@ -77,23 +81,35 @@ def _grids_of_blocks(masks: np.ndarray, level: int) -> np.ndarray:
 
 
 def build_translation_dag(
-    source: Bricks | SVDAG, translation_level: int = MAX_TRANSLATION_LEVEL, progress: bool = False
+    source: Bricks | SVDAG,
+    translation_level: int = MAX_TRANSLATION_LEVEL,
+    progress: bool = False,
+    group=None,
+    options: SearchOptions | None = None,
 ) -> TransformDAG:
-    """S+A+T DAG (module docstring) of a voxel set or an SVDAG (whose node order is kept), over
-    the group S+A: the translation search always combines an offset with all 48 cube transforms
-    (§4.2), so no other group can be chosen. ``translation_level`` N (2, 3 or 4): the highest
-    level searched. ``progress``: bars on stderr, over the S+A levels, then over the
-    translation levels N..2."""
+    """The transform-aware DAG with translations (module docstring) of a voxel set or an SVDAG
+    (whose node order is kept) over ``group``, any subgroup of the 48 cube transforms (default
+    S+A, the paper's): the translation search combines each offset with the group's transforms.
+    ``translation_level`` N (2, 3 or 4): the highest level searched. ``progress``: bars on
+    stderr, over the group's levels, then per translation level. ``options``: where and how the
+    translation levels run (:class:`tsvdag.translation_search.SearchOptions`: scheduler, work
+    dir to resume from, memory limit); default this process's threads."""
     if translation_level not in (2, 3, 4):
         raise TsvdagInputError(f"translation level must be 2, 3 or 4 (got {translation_level})")
-    group = named_group("SA")
+    group = named_group("SA") if group is None else group
+    if getattr(group, "id_kind", None) != "cube":
+        raise TsvdagInputError(
+            f"translations combine offsets with cube transforms: group {getattr(group, 'name', group)!r} "
+            "is not a subgroup of the 48 cube transforms"
+        )
+    options = options or SearchOptions(progress=progress)
     svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
     sa = build_transform_dag(svdag, group, progress)
     top = svdag.root_level
     n_t = min(translation_level, top - 1)
     if n_t < 2:  # a 4³ grid: nothing above the leaves to point with a translation
         return sa
-    index_of = group.index_of(np.arange(48))  # cube id -> group element index
+    index_of = np.maximum(group.index_of(np.arange(48)), 0)  # cube id -> group element index
 
     items_up = list(sa.child_item)
     trans_up = list(sa.child_transform)
@@ -102,13 +118,12 @@ def build_translation_dag(
     sources = list(sa.source_index)
     kept = sa.source_index[n_t + 1 - 2]  # original level-(N+1) nodes kept by S+A
     leaves = sa.leaves
-    with level_bar(progress, n_t - 1, "translate") as bar:
+    runner = Runner(options)
+    try:
         for level in range(n_t, 1, -1):
             rows = svdag.nodes[level + 1 - 3][kept]
             items = np.unique(rows[rows != EMPTY])
-            grids = item_grids(svdag, level, items)
-            bar.set_postfix_str(f"level {level}")  # the search dominates: show which level runs
-            parents = find_parents(grids)
+            parents = level_parents(item_masks(svdag, level, items), level, group.ids, options, runner)
             kept_local = np.unique(parents.index)  # U, ascending original index
             # a kept item is its own pointer (identity, no offset), as in the authors' tools
             own = np.zeros(items.size, bool)
@@ -131,7 +146,8 @@ def build_translation_dag(
             sources[level - 2] = kept
             if level == 2:
                 leaves = svdag.leaves[kept]
-            bar.update()
+    finally:
+        runner.close()
     # level N+1 in the S+A construction order: the authors keep their S+A level N+1 as it is,
     # and the encoding's reference-count ties start from that order
     perm = level_orders(canonical_leaf_bytes(group, sa.leaves), sa.child_item, sa.source_index)[n_t - 1]
