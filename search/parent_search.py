@@ -24,6 +24,7 @@ their results in call order.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -105,7 +106,9 @@ def index_task(store, params: Params, start: int, stop: int) -> tuple[np.ndarray
 
 def query_task(store, params: Params, version: int, start: int, stop: int, open_bits: np.ndarray):
     """Per item B, the smallest verified key offered by the ranks start..stop: (b int32,
-    key int64), and the index entries passed over as closed (the driver's cue to compact)."""
+    key int64), the index entries passed over as closed (the driver's cue to compact), and the
+    task's seconds."""
+    t0 = time.perf_counter()
     get = lambda name: _plain(store.get(name))  # noqa: E731
     items, nvox = get("items"), get("nvox")
     keys, entries, directory = get(f"keys{version}"), get(f"entries{version}"), get(f"directory{version}")
@@ -142,7 +145,7 @@ def query_task(store, params: Params, version: int, start: int, stop: int, open_
         again[failed] = True
         b2, key2, _, _ = offers(again, False)
         b, key = np.concatenate([b, b2]), np.concatenate([key, key2])
-    return b, key, dead
+    return b, key, dead, time.perf_counter() - t0
 
 
 @dataclass
@@ -172,6 +175,10 @@ class ParentSearch:
         self.chunk = chunk or max(64, CHUNK_CELLS >> (3 * params.level))
         self.version = 0
         self.b_lo, self.b_hi = 0, params.n
+        # where the time goes (the cluster model of benchmarks/README.md): the tasks' own seconds,
+        # the waves' wall time, and the driver's share between waves and around the index
+        self.cost = dict.fromkeys(("query_task_s", "wave_wall_s", "driver_s", "index_s"), 0.0)
+        self.cost |= dict.fromkeys(("query_tasks", "waves", "compactions"), 0)
 
     def limit(self, b_lo: int, b_hi: int) -> None:
         """Search parents for the ranks b_lo..b_hi only (a shard: its own, smaller index)."""
@@ -187,6 +194,7 @@ class ParentSearch:
 
     def build_index(self, state: SearchState) -> None:
         """Hash every item still open under every allowed W, sort, and publish version 1."""
+        t0 = time.perf_counter()
         n, per = self.params.n, int(self.params.allowed_w.sum())
         first = max(self.b_lo, state.next_rank)
         spans = _spans(first, self.b_hi, self.chunk * 4)
@@ -200,6 +208,7 @@ class ParentSearch:
         keys, entries = keys[order], entries[order]
         del order
         self._publish(*self._alive(keys, entries, state))
+        self.cost["index_s"] += time.perf_counter() - t0
 
     def _alive(self, keys: np.ndarray, entries: np.ndarray, state: SearchState):
         """The index rows of items that can still receive a parent."""
@@ -227,14 +236,24 @@ class ParentSearch:
             open_bits = np.packbits(state.open_, bitorder="little")
             calls = [(self.store, self.params, self.version, a, b, open_bits) for a, b in spans]
             dead = 0
-            for b, key, d in self.run(query_task, calls):
+            t0 = time.perf_counter()
+            results = self.run(query_task, calls)
+            t1 = time.perf_counter()
+            for b, key, d, seconds in results:
                 np.minimum.at(state.best, b, key)
                 state.open_[b] = False
                 dead += d
+                self.cost["query_task_s"] += seconds
+            del results
             state.next_rank = spans[-1][1]
             self.dead += dead
             if self.dead > self.keys.shape[0] // 2:  # closed entries cost more than rebuilding without them
                 self._publish(*self._alive(self.keys, self.entries, state))
+                self.cost["compactions"] += 1
+            self.cost["query_tasks"] += len(calls)
+            self.cost["waves"] += 1
+            self.cost["wave_wall_s"] += t1 - t0
+            self.cost["driver_s"] += time.perf_counter() - t1
             yield state
 
     def close(self) -> None:

@@ -172,7 +172,7 @@ def test_progress_bars_on_a_terminal(tmp_path):
     enc = tmp_path / "x.tsvdag"
     rc, err = _run_on_terminal(["encode", str(path), "--resolution", "32", "--method", "SA+T", "--out", str(enc)])
     assert rc == 0
-    for stage in ("build svdag", "build SA", "translate", "encode tables+huffman/base/tables", "decode"):
+    for stage in ("build svdag", "build SA", "translate L2", "encode tables+huffman/base/tables", "decode"):
         assert stage + ":" in err, stage
     assert all(not line.rsplit("\r", 1)[-1].strip() for line in err.split("\n")), "a bar was left behind"
     rc, err = _run_on_terminal(["decode", str(enc), "--out", str(tmp_path / "d.npy")])

@@ -107,9 +107,11 @@ def pointers_of(structure) -> Pointers:
     canonical = byte_table(group).canonical.astype(np.uint64)
     n_t = int(getattr(structure, "translation_level", 0) or 0)
     offsets = None
+    symmetry, axis = bool(np.any(ids & 7)), bool(np.any(ids >> 3))
     if n_t:
-        if not (np.any(ids & 7) and np.any(ids >> 3)):
-            raise TsvdagInputError("translation pointers are encoded together with mirrors and axis permutations (S+A)")
+        # the translation layout of §5 follows the perm and sym fields of S+A; a smaller cube
+        # group's transforms are written in it as their cube ids
+        symmetry = axis = True
         offsets = tuple(
             np.where((c == EMPTY)[..., None], 0, np.asarray(t, np.int64))
             for c, t in zip(structure.child_item, structure.translation, strict=True)
@@ -127,7 +129,7 @@ def pointers_of(structure) -> Pointers:
         structure.leaves,
         structure.child_item,
         tids,
-        PointerFormat(symmetry=bool(np.any(ids & 7)), axis=bool(np.any(ids >> 3)), translation_level=n_t),
+        PointerFormat(symmetry=symmetry, axis=axis, translation_level=n_t),
         root_tid=int(ids[structure.root_transform]),
         leaf_bytes=canonical[_leaf_bytes(structure.leaves).astype(np.intp)],
         source_index=structure.source_index,

@@ -18,6 +18,7 @@ from tsvdag.errors import TsvdagInputError
 from tsvdag.ssvdag import build_ssvdag
 from tsvdag.transform_dag import TransformDAG, build_transform_dag, expand_transform_dag
 from tsvdag.translation_dag import build_translation_dag, resolve_translations
+from tsvdag.translation_search import SearchOptions
 
 GROUP_METHODS = {"S": "S", "A": "A", "SA": "SA", "all": "all"}
 METHODS = ("svdag", "ssvdag-original", "ssvdag", "S", "A", "SA", "SA+T", "all", "group")
@@ -35,16 +36,29 @@ def make_group(generators: str | None = None, elements: str | None = None):
 
 
 def build_dag(
-    source: Bricks | SVDAG, method: str = "svdag", group=None, translation_level: int = 4, progress: bool = False
+    source: Bricks | SVDAG,
+    method: str = "svdag",
+    group=None,
+    translation_level: int = 4,
+    progress: bool = False,
+    search: SearchOptions | None = None,
 ):
     """Build the structure of ``method`` for a voxel set or an SVDAG (whose node order is kept:
     the original SSVDAG and the translations depend on it). ``translation_level`` (2, 3 or 4)
-    is the highest level searched for translations by ``SA+T``; ``progress`` shows one bar per
-    stage on stderr.
+    is the highest level searched for translations by ``SA+T``; ``search``: where and how the
+    translation levels run (:class:`tsvdag.translation_search.SearchOptions`); ``progress``
+    shows one bar per stage on stderr.
 
     Returns an :class:`SVDAG` for ``svdag``, else a :class:`TransformDAG`. ``group`` (a
-    :class:`groups.PermutationGroup`) overrides ``method`` with the transform-aware DAG over it.
+    :class:`groups.PermutationGroup`) overrides ``method`` with the transform-aware DAG over it;
+    with ``SA+T`` it is the group whose transforms the translations combine with (a subgroup of
+    the 48 cube transforms).
     """
+    if method == "SA+T":
+        svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
+        if search is not None:
+            search.progress = search.progress or progress
+        return build_translation_dag(svdag, translation_level, progress, group, search)
     if group is not None:
         return build_transform_dag(source, group, progress)
     if method not in METHODS or method == "group":
@@ -54,8 +68,6 @@ def build_dag(
         return svdag if isinstance(source, Bricks) else build_svdag(expand(source), progress)
     if method.startswith("ssvdag"):
         return build_ssvdag(svdag, extended=method == "ssvdag", progress=progress)
-    if method == "SA+T":
-        return build_translation_dag(svdag, translation_level, progress=progress)
     return build_transform_dag(svdag, named_group(GROUP_METHODS[method]), progress)
 
 

@@ -121,7 +121,8 @@ def size_configs(structure) -> list[str]:
     if group is not None and group.id_kind != "cube" and not (group.id_kind == "lehmer" and group.n == 8):
         return []
     configs = ["base", "tables", "tables+huffman"]
-    if group is not None and group.id_kind == "cube" and not np.any(group.ids >> 3):  # mirrors only
+    mirrors_only = group is not None and group.id_kind == "cube" and not np.any(group.ids >> 3)
+    if mirrors_only and not getattr(structure, "translation_level", 0):  # Villanueva's has no offsets
         configs.append("ssvdag")
     return configs
 

@@ -147,7 +147,6 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
     nvox = np.asarray(store.get("nvox"), np.int64)
     weight = np.concatenate([[0], np.cumsum(nvox)])
     total = int(sum(weight[hi] for _, hi in cuts))
-    waves = compactions = 0
     last_save = time.perf_counter()
     with level_bar(options.progress, total, f"translate L{level}", unit="vox") as bar:
         bar.update(int(sum(weight[hi] for _, hi in cuts[:shard]) + weight[state.next_rank]))
@@ -157,7 +156,6 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
             search.build_index(state)
             before = state.next_rank
             for _ in search.waves(state):
-                waves += 1
                 bar.update(int(weight[state.next_rank] - weight[before]))
                 before = state.next_rank
                 bar.set_postfix_str(f"{int((~state.open_).sum()):,} of {n:,} matched", refresh=False)
@@ -165,7 +163,6 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
                     _save_npz(folder / "state.npz", fingerprint=fingerprint, best=state.best, open=state.open_,
                               next_rank=state.next_rank, shard=k, shards=len(cuts))  # fmt: skip
                     last_save = time.perf_counter()
-            compactions += search.version - 1
             if k + 1 < len(cuts):  # the next shard's items are queried from rank 0 again
                 state.next_rank = 0
     search.close()
@@ -176,7 +173,7 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
     kept = int(np.unique(parents.index).size)
     seconds = time.perf_counter() - t_start
     options.report.append(
-        {"level": level, "items": n, "kept": kept, "seconds": seconds, "shards": len(cuts), "waves": waves,
-         "index_versions": compactions + len(cuts), "transforms": per}
+        {"level": level, "items": n, "kept": kept, "seconds": seconds, "shards": len(cuts), "transforms": per,
+         "chunk": search.chunk, "workers": runner.workers, **search.cost}
     )  # fmt: skip
     return parents

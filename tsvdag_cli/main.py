@@ -40,6 +40,7 @@ from tsvdag.stats import (
     structure_stats,
 )
 from tsvdag.svo_io import write_svo
+from tsvdag.translation_search import SearchOptions
 from tsvdag_cli import render_command
 
 ENCODINGS = ("base", "tables", "tables+huffman", "svdag32", "ssvdag")
@@ -91,6 +92,11 @@ def _add_tile_args(p: argparse.ArgumentParser) -> None:
         help="local (default: a Dask cluster of one worker per core), threads, synchronous, or tcp://HOST:PORT",
     )
     t.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    t.add_argument(
+        "--memory-limit",
+        help="SA+T: memory for a translation level's search, e.g. 4GiB (default: half of the machine's); "
+        "a larger level is searched in shards",
+    )
 
 
 def parser() -> argparse.ArgumentParser:
@@ -159,7 +165,7 @@ def _custom_group(args):
     """The group of ``--group-generators``/``--group-elements`` or ``--method group``, else None."""
     method = getattr(args, "method", "svdag")
     custom = getattr(args, "group_generators", None) or getattr(args, "group_elements", None)
-    if custom and method not in ("svdag", "group"):
+    if custom and method not in ("svdag", "group", "SA+T"):
         raise TsvdagInputError(f"--group-* defines its own group: drop --method {method}")
     return make_group(args.group_generators, args.group_elements) if custom or method == "group" else None
 
@@ -197,9 +203,35 @@ def _load_and_build(args, method: str, group, timings: dict):
         return tb, svdag, svdag
     t0 = time.perf_counter()
     source = tb.input_dag if tb.input_dag is not None else svdag  # an .svo file keeps its node order
-    structure = build_dag(source, method, group, args.translation_level, progress)
+    search = None
+    if method == "SA+T":
+        search = SearchOptions(
+            scheduler=getattr(args, "scheduler", "local"),
+            workers=getattr(args, "workers", None),
+            work_dir=getattr(args, "work_dir", None),
+            memory_limit=_bytes(getattr(args, "memory_limit", None)),
+            progress=progress,
+        )
+    structure = build_dag(source, method, group, args.translation_level, progress, search)
+    if search is not None:
+        args.translation_report = search.report  # per level: items, kept, seconds, shards
     timings["build"] = time.perf_counter() - t0
     return tb, svdag, structure
+
+
+def _bytes(text: str | None) -> int | None:
+    """``4GiB``, ``500MB``, ``2e9`` -> bytes (dask's parser), or None."""
+    if text is None:
+        return None
+    from dask.utils import parse_bytes
+
+    try:
+        value = int(parse_bytes(text))
+    except (ValueError, TypeError):
+        raise TsvdagInputError(f"--memory-limit {text!r}: give a size such as 4GiB or 500MB") from None
+    if value <= 0:
+        raise TsvdagInputError(f"--memory-limit {text!r}: must be positive")
+    return value
 
 
 def _build(args, check: bool) -> tuple[dict, bool]:
@@ -229,6 +261,8 @@ def _build(args, check: bool) -> tuple[dict, bool]:
         timings["verify"] = time.perf_counter() - t0
         stats["verified"] = ok
     stats["timings_s"] = timings
+    if getattr(args, "translation_report", None):
+        stats["translation_levels"] = args.translation_report
     stats["peak_rss_mb"] = max(peak_rss_mb(), tb.peak_rss_mb)
     stats["process_peak_rss_mb"] = tb.process_peaks_mb
     if getattr(args, "out", None):
@@ -302,6 +336,7 @@ def _encode(args) -> None:
         "tiles_total": tb.tiles_total,
         "tiles_reused": tb.tiles_reused,
         "timings_s": timings,
+        "translation_levels": getattr(args, "translation_report", None),
         "peak_rss_mb": max(peak_rss_mb(), tb.peak_rss_mb),
     }
     if args.stats:
