@@ -1,28 +1,36 @@
-"""Benchmark: S+A+T (translations up to level 4, §4.2) from the authors' .svo files at 1024³
-and 2048³, against the authors' times in ../shared/data/reference/README.md (columns ``sat4``,
-and ``sat4_ph`` where only that one was run; the 1024 ``sat4_ph`` runs and dragon 2048 include a
-verification of about 10 % of their time). Each configuration runs in a fresh process (peak
-RSS per configuration); the counts are compared with reference.json. Wall and CPU seconds are
-both recorded: on a shared, loaded machine the CPU time is the steadier figure. Writes JSON.
+"""Benchmark: S+A+T (translations up to level 4, §4.2) as a user runs it, one cold ``tsvdag build``
+per configuration, against the authors' times in ../shared/data/reference/README.md.
 
-    python benchmarks/bench_translations.py --repeats 3
+Up to 2048³ the input is the authors' ``.svo`` file (their node order: the counts must equal
+reference.json); above, the mesh through the tiled pipeline (``--work-dir``: an interrupted run
+resumes, translation levels included). Per configuration: wall and CPU seconds, peak memory of
+all the job's processes (the tile workers sampled together, then this one process: the
+translation levels run on its threads), counts, sizes, and each translation level's report
+(items, query tasks and their seconds, waves, driver seconds) from which ``--cluster`` computes
+how larger grids would run on N workers (benchmarks/README.md). Writes JSON.
+
+    python benchmarks/bench_translations.py --configs dragon:2048 bunny:2048
+    python benchmarks/bench_translations.py --configs bunny:8192 dragon:8192 --work-root /data/work
+    python benchmarks/bench_translations.py --cluster benchmarks/results/translations_8192.json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import statistics
+import resource
+import shlex
 import subprocess
 import sys
+import time
 from pathlib import Path
 
-from _results import write_results
-from bench_transforms import one
+from _results import SHARED, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = ROOT.parent / "shared" / "data" / "reference"
-CONFIGS = [("dragon", 1024), ("bunny", 1024), ("dragon", 2048), ("bunny", 2048)]
+REFERENCE = SHARED / "reference"
+MESHES = {"bunny": "stanford_bunny_zipper.ply", "dragon": "stanford_dragon_vrip.ply",
+          "armadillo": "stanford_armadillo_86k.obj"}  # fmt: skip
 
 
 def authors_times() -> dict:
@@ -40,46 +48,100 @@ def authors_times() -> dict:
     return out
 
 
+def run_one(scene: str, res: int, work_root: Path, verify: bool, extra: list[str]) -> dict:
+    svo = REFERENCE / f"{scene}_{res}.svo"
+    stats = work_root / f"{scene}_{res}_stats.json"
+    cmd = [sys.executable, "-m", "tsvdag_cli", "build", "--method", "SA+T", "--quiet", "--stats", str(stats), *extra]
+    if svo.exists():
+        cmd += [str(svo)]
+    else:
+        mesh = SHARED / "meshes" / MESHES[scene]  # the work dir named as the table scripts name it: they reuse it
+        cmd += [str(mesh), "--resolution", str(res), "--work-dir", str(work_root / f"{mesh.stem}_{res}")]
+    if verify:
+        cmd.append("--verify")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    got = json.loads(stats.read_text())
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"input": "svo" if svo.exists() else "mesh", "wall_s": wall, "cpu_s": cpu, "command": cmd[2:], **got}
+
+
+def cluster_table(results: list[dict], workers=(1, 2, 8, 32, 128)) -> str:
+    """How the translation levels of larger grids would run on N workers, from measured numbers:
+    per level the seconds per item of the query tasks (parallel) and of the driver and index
+    (serial here) at the largest run, times the items of that level at 16384³ and 65536³ (the
+    measured SVDAG/S+A counts of benchmarks/results/scale.json, bunny)."""
+    scale = json.loads((ROOT / "benchmarks" / "results" / "scale.json").read_text())["results"]
+    counts = {}
+    for r in scale:
+        if r["resolution"] in (16384, 65536) and r["method"] in ("svdag", "SA"):
+            counts.setdefault(r["resolution"], {})[r["method"]] = r["levels"]
+    base = max((r for r in results if r.get("translation_levels")), key=lambda r: r["resolution"])
+    per_level = {}
+    for lv in base["translation_levels"]:
+        n = lv["items"]
+        per_level[lv["level"]] = (lv["query_task_s"] / n, (lv["index_s"] + lv["driver_s"]) / n)
+    lines = [
+        f"From {base['scene']} {base['resolution']}³ (measured on {base['translation_levels'][0]['workers']} threads): "
+        "seconds per item of the query tasks / of the index and driver, per level: "
+        + ", ".join(f"L{k} {p * 1e3:.3f} / {s * 1e3:.3f} ms" for k, (p, s) in sorted(per_level.items())),
+        "",
+        "| grid | items L4 / L3 / L2 (source) | " + " | ".join(f"{w} workers" for w in workers) + " |",
+        "|---|---|" + "---|" * len(workers),
+    ]
+    for res in sorted(counts):
+        src = "svdag" if "svdag" in counts[res] else "SA"
+        levels = counts[res][src]
+        items = {lv: levels[lv - 2] for lv in per_level}
+        est = []
+        for w in workers:
+            seconds = sum(items[lv] * (p / w + s) for lv, (p, s) in per_level.items())
+            est.append(f"{seconds / 60:.0f} min")
+        shown = " / ".join(f"{items[lv]:,}" for lv in sorted(items, reverse=True))
+        lines.append(f"| {res}³ | {shown} ({src} counts) | " + " | ".join(est) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--only", nargs="*", help="subset like dragon:1024")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "translations.json"))
-    ap.add_argument("--one", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--configs", nargs="*", default=["dragon:2048", "bunny:2048"], help="scene:resolution ...")
+    ap.add_argument("--work-root", default=str(ROOT / ".bench_work" / "translations"))
+    ap.add_argument("--verify", action="store_true", help="decode and compare (default: up to 2048³)")
+    ap.add_argument("--out", help="JSON (default benchmarks/results/translations_RES.json)")
+    ap.add_argument("--cluster", help="print the cluster table of a results JSON and exit")
+    ap.add_argument("--build-args", default="", help='more tsvdag build options, e.g. "--memory-limit 4GiB"')
     args = ap.parse_args()
-    if args.one:
-        print(json.dumps(one(args.one[0], int(args.one[1]), "SA+T", args.repeats)))  # translation level 4
+    if args.cluster:
+        print(cluster_table(json.loads(Path(args.cluster).read_text())["results"]))
         return
     reference = json.loads((REFERENCE / "reference.json").read_text())
     authors = authors_times()
+    work_root = Path(args.work_root)
+    work_root.mkdir(parents=True, exist_ok=True)
     results = []
-    for scene, res in [c for c in CONFIGS if not args.only or f"{c[0]}:{c[1]}" in args.only]:
-        cmd = [sys.executable, __file__, "--repeats", str(args.repeats), "--one", scene, str(res)]
-        run = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
-        want = reference[scene][str(res)]["levels"].get("SA+T4")
-        entry = {
-            "scene": scene,
-            "resolution": res,
-            "method": "SA+T4",
-            **run,
-            "median_s": statistics.median(run["times_s"]),
-            "median_cpu_s": statistics.median(run["cpu_s"]),
-            "reference_levels": want,
-            "counts_equal_reference": None if want is None else run["levels"] == want,
-            "authors_s": authors.get((scene, res), {}),
-        }
+    for item in args.configs:
+        scene, res = item.split(":")[0], int(item.split(":")[1])
+        run = run_one(scene, res, work_root, args.verify or res <= 2048, shlex.split(args.build_args))
+        want = reference.get(scene, {}).get(str(res), {}).get("levels", {}).get("SA+T4")
+        entry = {"scene": scene, "resolution": res, "method": "SA+T4", **run, "reference_levels": want,
+                 "counts_equal_reference": None if want is None else run["levels"] == want,
+                 "authors_s": authors.get((scene, res), {})}  # fmt: skip
         ref_s = entry["authors_s"].get("sat4") or entry["authors_s"].get("sat4_ph")
         if ref_s:
-            entry["speedup_vs_authors"] = ref_s / entry["median_s"]
+            entry["time_vs_authors"] = entry["wall_s"] / ref_s
         results.append(entry)
         print(
-            f"{scene} {res}³ SA+T4: median {entry['median_s']:.1f}s (cpu {entry['median_cpu_s']:.1f}s)"
-            f"  peak {run['peak_rss_mb']:.0f} MiB"
-            f"  counts {'=' if entry['counts_equal_reference'] else '?'} reference  verified {run['verified']}"
-            + (f"  authors {ref_s:.0f}s ({entry['speedup_vs_authors']:.1f}x faster)" if ref_s else ""),
+            f"{scene} {res}³ SA+T4: {entry['wall_s']:.1f}s (cpu {entry['cpu_s']:.1f}s)"
+            f"  peak {entry['peak_rss_mb']:.0f} MiB"
+            f"  counts {'=' if entry['counts_equal_reference'] else '?'} reference  verified {entry.get('verified')}"
+            + (f"  authors {ref_s:.0f}s (x{entry['time_vs_authors']:.2f} of their time)" if ref_s else ""),
             flush=True,
         )
-    write_results(args.out, "translations", results)
+        out = args.out or str(ROOT / "benchmarks" / "results" / f"translations_{res}.json")
+        write_results(out, "translations", [r for r in results if r["resolution"] == res])
 
 
 if __name__ == "__main__":

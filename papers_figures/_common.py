@@ -13,6 +13,7 @@ from pathlib import Path
 import tsvdag
 from tsvdag.pipeline import build_svdag_tiled
 from tsvdag.stats import VoxelCounts
+from tsvdag.translation_search import SearchOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data"
@@ -72,16 +73,31 @@ def load(scene: str, resolution: int, args=None):
         dag = tsvdag.read_svo(source)
         counts = VoxelCounts.of(tsvdag.expand(dag))
         return Path(source).stem, dag, counts.num_voxels, counts
-    work = getattr(args, "work_dir", None)
     built = build_svdag_tiled(
         source,
         resolution,
         tile_resolution=getattr(args, "tile_resolution", None),
-        work_dir=str(Path(work) / f"{Path(source).stem}_{resolution}") if work else None,
+        work_dir=work_dir(scene, resolution, args),
         scheduler=getattr(args, "scheduler", "local"),
         progress=True,
     )
     return scene, built.svdag, built.num_voxels, VoxelCounts(resolution, built.num_voxels, built.svo_levels)
+
+
+def work_dir(scene: str, resolution: int, args) -> str | None:
+    """The scene's work dir under ``args.work_dir`` (as ``tsvdag build --work-dir`` names none:
+    the mesh file's stem and the resolution), or None."""
+    work = getattr(args, "work_dir", None)
+    return str(Path(work) / f"{Path(str(SCENES.get(scene, scene))).stem}_{resolution}") if work else None
+
+
+def build(svdag, method: str, scene: str, args=None):
+    """``tsvdag.build_dag(svdag, method)``; S+A+T (translations to level 4) with progress and,
+    under --work-dir, its levels kept in the scene's work dir: every table reuses them."""
+    if method != "SA+T":
+        return tsvdag.build_dag(svdag, method)
+    search = SearchOptions(work_dir=work_dir(scene, svdag.resolution, args), progress=True)
+    return tsvdag.build_dag(svdag, method, translation_level=4, search=search)
 
 
 def verifying(args, resolution: int) -> bool:
@@ -122,7 +138,7 @@ def pct(value: int, base: int) -> str:
     return f"{100.0 * (value - base) / base:+.1f}%"
 
 
-def count_methods(svdag, methods: list[str], verify: bool = True) -> dict:
+def count_methods(svdag, methods: list[str], verify: bool = True, scene: str = "", args=None) -> dict:
     """Build every method on one SVDAG: per-level counts, totals and build seconds (raw JSON)."""
     counts, seconds = {}, {}
     voxels = tsvdag.expand(svdag) if verify else None
@@ -130,10 +146,11 @@ def count_methods(svdag, methods: list[str], verify: bool = True) -> dict:
         if method == "svdag":  # the input itself (build_dag would rebuild it from its voxels)
             built, seconds[method] = svdag, 0.0
         else:
-            built, seconds[method] = timed(tsvdag.build_dag, svdag, method)
+            built, seconds[method] = timed(build, svdag, method, scene, args)
         if verify:
             assert tsvdag.decode(built).equals(voxels), method
         counts[method] = built.level_counts()
+        del built  # not alive while the next method builds (the peak at 65536³)
     return {"levels": counts, "total_items": {m: sum(c) for m, c in counts.items()}, "build_s": seconds}
 
 

@@ -26,7 +26,7 @@ def main() -> None:
     for scene in scenes:
         label, svdag, voxels, _ = load(scene, resolution, args)
         verify = verifying(args, svdag.resolution)
-        stats = count_methods(svdag, methods, verify)
+        stats = count_methods(svdag, methods, verify, scene, args)
         total = stats["total_items"]
         rows.append([label, svdag.resolution] + [f"{total[m]:,} ({pct(total[m], total[base])})" for m in methods])
         raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels, **stats, "verified": verify}

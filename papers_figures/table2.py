@@ -35,7 +35,7 @@ def main() -> None:
     for scene in scenes:
         label, svdag, voxels, counts = load(scene, resolution, args)
         verify = verifying(args, svdag.resolution)
-        stats = count_methods(svdag, methods, verify)
+        stats = count_methods(svdag, methods, verify, scene, args)
         total = stats["total_items"]
         cells = [f"{total[m]:,}" if m == BASE else f"{total[m]:,} ({pct(total[m], total[BASE])})" for m in methods]
         rows.append([label, svdag.resolution, f"{sum(counts.svo_levels):,}"] + cells)

@@ -3,19 +3,19 @@
 Per scene and method: ``base`` (no tables, no Huffman), ``tables`` (pointer tables, §5.2) and
 ``tables+huffman`` (plus Huffman-coded transform ids, §5.1), relative to ``base``. The paper
 reports the gains of tables and Huffman coding at 64k³; at small resolutions they can cost
-bytes. S+A+T arrives with translation matching.
+bytes. S+A+T: translations up to level 4 (§4.2); with --work-dir its levels are kept and
+reused by Tables 2 and 4.
 
     python papers_figures/table3.py --quick
 """
 
 from __future__ import annotations
 
-from _common import load, parser, pct, resolve, timed, write
+from _common import build, load, parser, pct, resolve, timed, write
 
-import tsvdag
 from tsvdag.encoding import encode
 
-METHODS = ["svdag", "S", "A", "SA"]
+METHODS = ["svdag", "S", "A", "SA", "SA+T"]
 CONFIGS = ["base", "tables", "tables+huffman"]
 
 
@@ -27,7 +27,7 @@ def main() -> None:
         label, svdag, voxels, _ = load(scene, resolution, args)
         raw[label] = {"resolution": svdag.resolution, "num_voxels": voxels}
         for method in args.methods:
-            built = svdag if method == "svdag" else tsvdag.build_dag(svdag, method)
+            built = svdag if method == "svdag" else build(svdag, method, scene, args)
             sizes, seconds = {}, {}
             for config in CONFIGS:
                 enc, seconds[config] = timed(encode, built, config)
@@ -39,6 +39,7 @@ def main() -> None:
                 + [f"{sizes[c]:,} ({pct(sizes[c], base)})" for c in CONFIGS[1:]]
             )
             raw[label][method] = {"size_bytes": sizes, "encode_s": seconds}
+            del built
     header = ["scene", "resolution", "method", "base", "tables", "tables+huffman"]
     notes = "Bytes = 2·uint16 words + 8·leaves + 8·table entries; in brackets relative to base."
     write(

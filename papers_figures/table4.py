@@ -11,7 +11,7 @@ SSVDAG at 64k³; at the small resolutions here translations can cost more than t
 
 from __future__ import annotations
 
-from _common import load, paper_findings, parser, pct, resolve, write
+from _common import build, load, paper_findings, parser, pct, resolve, write
 
 import tsvdag
 from tsvdag.encoding import encode
@@ -32,9 +32,10 @@ def main() -> None:
         sizes = {"svo": base["svo"], "svdag32": base["svdag32"], "ssvdag": ssvdag}
         configs = {}
         for method in args.methods:
-            built = tsvdag.build_dag(svdag, method, translation_level=4)
+            built = build(svdag, method, scene, args)
             configs[method] = {c: encode(built, c).size_bytes for c in ("base", "tables+huffman")}
             sizes[method] = min(configs[method].values())
+            del built
         cells = [f"{sizes[k]:,} ({pct(sizes[k], ssvdag)})" if k in sizes else "–" for k in COLUMNS]
         cells[COLUMNS.index("ssvdag")] = f"{ssvdag:,}"
         rows.append([label, svdag.resolution] + cells)

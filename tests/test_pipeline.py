@@ -109,9 +109,10 @@ def test_a_work_dir_of_another_job_is_refused(tmp_path, capsys):
     base = [SCENE, "--tile-resolution", "16", "--work-dir", wd, "--scheduler", "synchronous", "--quiet"]
     assert main(["build", *base, "--resolution", "64"]) == 0
     capsys.readouterr()
+    assert main(["build", *base, "--resolution", "64", "--method", "SA"]) == 0  # another method: same tiles
+    capsys.readouterr()
     for extra in (
         ["--resolution", "32"],
-        ["--resolution", "64", "--method", "SA"],
         ["--resolution", "64", "--voxelization", "26"],
     ):
         assert main(["build", *base, *extra]) == 2

@@ -14,7 +14,9 @@ thread, for debugging) or the address of a running scheduler (``tcp://HOST:PORT`
 job of one tile runs in this process, without a cluster.
 
 Work dir (``work_dir``): ``job.json`` says what the job is (input file size and SHA-256,
-resolution, voxelization, tile size, method); a work dir of another job is refused. Each
+resolution, voxelization, tile size; not the method: tiles and SVDAG serve every method, and
+the translation levels keep their own results under ``translate/``, named by a fingerprint of
+their items); a work dir of another job is refused. Each
 finished tile is a folder ``tiles/KKKKKKKK`` of ``.npy`` arrays (``leaves``, ``L3`` ..) and a
 ``summary.json``, written under a temporary name and renamed when complete, so a killed run
 (even ``kill -9``) leaves only whole tiles and the same command resumes from them; the merged

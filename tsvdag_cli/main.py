@@ -175,11 +175,6 @@ def _load_and_build(args, method: str, group, timings: dict):
     structure of ``method``; stage times go to ``timings``. Returns (the tiled build, SVDAG,
     structure); the structure is the SVDAG itself for plain ``svdag``."""
     progress = not args.quiet
-    job = {"method": "group" if group is not None else method}
-    if group is not None:
-        job["group_elements"] = group.perms.tolist()
-    if method == "SA+T":
-        job["translation_level"] = args.translation_level
 
     def announce(dashboard: str) -> None:
         if not args.quiet:
@@ -193,7 +188,7 @@ def _load_and_build(args, method: str, group, timings: dict):
         getattr(args, "work_dir", None),
         getattr(args, "scheduler", "local"),
         getattr(args, "workers", None),
-        job,
+        None,  # the tiles and the merged SVDAG do not depend on the method: one work dir serves all
         progress,
         announce,
     )
