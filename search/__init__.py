@@ -1,9 +1,11 @@
-"""Vectorised numpy kernels of the search (paper §3.3–§4.2): canonical forms of a level under a
-group (:mod:`search.canonical`, :mod:`search.symmetric` for all 8!), item stabilizers
-(:mod:`search.stabilizers`), the 2³ byte tables (:mod:`search.bytes`), group elements applied to
-leaves (:mod:`search.transform_ops`), the cube transforms as coordinate maps of r³ grids
-(:mod:`search.cube_maps`) and the translation search (:mod:`search.window_hash`).
-Imports only :mod:`groups`; the builders that use these kernels live in :mod:`tsvdag`.
+"""Kernels of the search (paper §3.3–§4.2), vectorised numpy and, for translations, numba:
+canonical forms of a level under a group (:mod:`search.canonical`, :mod:`search.symmetric` for
+all 8!), item stabilizers (:mod:`search.stabilizers`), the 2³ byte tables (:mod:`search.bytes`),
+group elements applied to leaves (:mod:`search.transform_ops`), the cube transforms as
+coordinate maps of r³ grids (:mod:`search.cube_maps`) and the translation search
+(:mod:`search.window_hash`: compiled kernels; :mod:`search.parent_search`: a level's index and
+query waves). Imports only :mod:`groups`; the builders that use these kernels live in
+:mod:`tsvdag`.
 """
 
 __all__: list[str] = []

@@ -40,7 +40,8 @@ CHECKPOINT_S = 30.0
 @dataclass
 class SearchOptions:
     """How the translation levels run (module docstring). ``memory_limit``: bytes (default: half
-    of the machine's memory); ``chunk``: ranks per query task (default by level)."""
+    of the machine's memory, or of a cluster worker's limit); ``chunk``: ranks per query task
+    (default by level)."""
 
     scheduler: str = "local"
     workers: int | None = None
@@ -64,7 +65,13 @@ class Runner:
                 "on a file system the workers see"
             )
         self.engine = Engine(scheduler, options.workers, 2)
-        self.workers = self.engine.workers if not self.remote else max(1, len(self.engine.client.nthreads()))
+        self.workers = self.engine.workers
+        self.memory_limit = machine_memory() / 2
+        if self.remote:  # the workers' own limit: each maps a level's index and items
+            info = self.engine.client.scheduler_info()["workers"].values()
+            self.workers = max(1, sum(w.get("nthreads", 1) for w in info))
+            limits = [w["memory_limit"] for w in info if w.get("memory_limit")]
+            self.memory_limit = min(limits) / 2 if limits else self.memory_limit
 
     def run(self, fn, calls: list[tuple]) -> list:
         if self.engine.kind == "synchronous":
@@ -133,7 +140,7 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
             return ps.parents_from_state(state, order, level)
     params = ps.params_for(level, n, cube_ids)
     per = int(params.allowed_w.sum())
-    budget = options.memory_limit or machine_memory() / 2
+    budget = options.memory_limit or runner.memory_limit
     cuts = shards(n, level, per, budget)
     state = ps.SearchState.start(n, level)
     shard = 0
