@@ -150,6 +150,19 @@ def _voxels(row, coords, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _mapped(vox, v, tid, r):
+    """Voxel v of ``vox`` (k, 3) under cube transform ``tid`` in an r³ cell (as map_coords)."""
+    q0, q1, q2 = vox[v, _AXES[tid, 0]], vox[v, _AXES[tid, 1]], vox[v, _AXES[tid, 2]]
+    if _FLIP[tid, 0]:
+        q0 = r - 1 - q0
+    if _FLIP[tid, 1]:
+        q1 = r - 1 - q1
+    if _FLIP[tid, 2]:
+        q2 = r - 1 - q2
+    return q0, q1, q2
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _lo_w(lo, hi, b, w, r, perms, out):
     """Bounding-box minimum of W(B), from B's box (the max corner maps onto mirrored axes)."""
     p = perms[w >> 3]
@@ -179,13 +192,7 @@ def table_keys(items, start, stop, coords, lo, hi, allowed_w, fwd, level):
             _lo_w(lo, hi, k, w, r, _PERMS, lw)
             h = _U64(0)
             for v in range(nv):
-                o0, o1, o2 = vox[v, _AXES[w, 0]], vox[v, _AXES[w, 1]], vox[v, _AXES[w, 2]]
-                if _FLIP[w, 0]:
-                    o0 = r - 1 - o0
-                if _FLIP[w, 1]:
-                    o1 = r - 1 - o1
-                if _FLIP[w, 2]:
-                    o2 = r - 1 - o2
+                o0, o1, o2 = _mapped(vox, v, w, r)
                 h += fwd[0, o0 - lw[0]] * fwd[1, o1 - lw[1]] * fwd[2, o2 - lw[2]]
             code = (lw[0] << (2 * level)) | (lw[1] << level) | lw[2]
             keys[k - start, wi] = ((h >> low) << low) | _U64(code)
@@ -331,13 +338,7 @@ def _matches(items, a, b, tid, t0, t1, t2, r, coords, nvox, vox):
     nv = _voxels(items[a], coords, vox)
     inside = 0
     for v in range(nv):
-        q0, q1, q2 = vox[v, _AXES[tid, 0]], vox[v, _AXES[tid, 1]], vox[v, _AXES[tid, 2]]
-        if _FLIP[tid, 0]:
-            q0 = r - 1 - q0
-        if _FLIP[tid, 1]:
-            q1 = r - 1 - q1
-        if _FLIP[tid, 2]:
-            q2 = r - 1 - q2
+        q0, q1, q2 = _mapped(vox, v, tid, r)
         q0, q1, q2 = q0 + t0, q1 + t1, q2 + t2
         if q0 < 0 or q1 < 0 or q2 < 0 or q0 >= r or q1 >= r or q2 >= r:
             continue

@@ -63,12 +63,6 @@ def _block_layout(level: int) -> np.ndarray:
     return (q[:, 0] * r + q[:, 1]) * r + q[:, 2]
 
 
-def item_grids(svdag: SVDAG, level: int, items: np.ndarray) -> np.ndarray:
-    """Dense voxels of SVDAG items at ``level``: bool (n, r, r, r) indexed [item, x, y, z]."""
-    paths = _leaf_paths(svdag, level, items)
-    return _grids_of_blocks(np.where(paths < 0, np.uint64(0), svdag.leaves[np.where(paths < 0, 0, paths)]), level)
-
-
 def _grids_of_blocks(masks: np.ndarray, level: int) -> np.ndarray:
     """Packed items uint64 (n, 8^(level-2)) (leaf masks in child-path order) -> bool
     (n, r, r, r) [x, y, z]."""
