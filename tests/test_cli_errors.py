@@ -337,6 +337,37 @@ BAD_INPUTS = {
         16,
     ],
     "npz_no_arrays": lambda p: ["build", _npz(p, "none.npz"), "--resolution", 16],
+    # options
+    "memory_limit_words": lambda p: [
+        "build",
+        "scene:gyroid",
+        "--resolution",
+        16,
+        "--method",
+        "SA+T",
+        "--memory-limit",
+        "lots",
+    ],
+    "memory_limit_zero": lambda p: [
+        "build",
+        "scene:gyroid",
+        "--resolution",
+        16,
+        "--method",
+        "SA+T",
+        "--memory-limit",
+        "0",
+    ],
+    "translations_over_8_factorial": lambda p: [
+        "build",
+        "scene:gyroid",
+        "--resolution",
+        16,
+        "--method",
+        "SA+T",
+        "--group-generators",
+        "1,0,2,3,4,5,6,7",
+    ],
     # outputs
     "voxelize_out_txt": lambda p: [
         "voxelize",
@@ -440,6 +471,9 @@ def test_error_messages_name_the_problem(tmp_path, capsys, caplog):
         "npy_float_fraction": ["integers"],
         "npz_two_arrays": ["voxels"],
         "voxelize_out_txt": [".npy", ".svo"],
+        "memory_limit_words": ["--memory-limit", "4GiB"],
+        "memory_limit_zero": ["positive"],
+        "translations_over_8_factorial": ["not a subgroup of the 48 cube transforms"],
     }
     for case, words in expectations.items():
         case_dir = tmp_path / case
