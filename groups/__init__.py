@@ -24,6 +24,7 @@ from groups._errors import GroupError, InputError
 from groups._group import PermutationGroup
 from groups._named import GROUP_NAMES, named_group, parse_elements
 from groups._perm import compose_perms, invert_perms, is_permutation, lehmer_rank, lehmer_unrank
+from groups._subgroups import Subgroup, subgroups
 
 __all__ = [
     "CUBE_AXES",
@@ -34,6 +35,7 @@ __all__ = [
     "GroupError",
     "InputError",
     "PermutationGroup",
+    "Subgroup",
     "compose_perms",
     "cube_determinant",
     "cube_id",
@@ -46,4 +48,5 @@ __all__ = [
     "parse_elements",
     "square_id",
     "square_perm",
+    "subgroups",
 ]
