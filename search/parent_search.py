@@ -271,6 +271,11 @@ class Parents:
     translation: np.ndarray
     key: np.ndarray
 
+    @classmethod
+    def empty(cls) -> Parents:
+        z = np.zeros(0, np.int64)
+        return cls(z, z, np.zeros((0, 3), np.int64), z)
+
 
 def rank_order(items: np.ndarray) -> np.ndarray:
     """Original index of each rank, int64 (n,): voxel count descending, ties by index."""
@@ -299,8 +304,7 @@ def find_parents(
     n, r = grids.shape[0], grids.shape[1]
     level = r.bit_length() - 1
     if n == 0:
-        z = np.zeros(0, np.int64)
-        return Parents(z, z, np.zeros((0, 3), np.int64), z)
+        return Parents.empty()
     if not grids.reshape(n, -1).any(1).all():
         raise ValueError("translation search needs non-empty items")
     packed = wh.pack_grids(grids)

@@ -81,22 +81,41 @@ def pack_grids(grids: np.ndarray) -> np.ndarray:
     return packed.view("<u8").reshape(n, -1).astype(_U64)
 
 
+def _pack_key(pos, tid, t0, t1, t2, level):
+    """The one definition of the DESIGN §4 step 3 key: ``(pos<<3 | perm)<<3 | sym`` (= pos<<6 |
+    cube id), then tz, ty, tx + 2^L in L+1 bits each. Integer operators only, so it serves numpy
+    arrays (:func:`key_of`) and, compiled, the kernels' scalars alike."""
+    r, s = 1 << level, level + 1
+    return ((((pos << 6 | tid) << s | (t2 + r)) << s | (t1 + r)) << s) | (t0 + r)
+
+
+def _unpack_key(key, level):
+    """Inverse of :func:`_pack_key`: (pos, cube id, tx, ty, tz)."""
+    r, s = 1 << level, level + 1
+    mask = (1 << s) - 1
+    return (
+        key >> (3 * s + 6),
+        (key >> 3 * s) & 63,
+        (key & mask) - r,
+        ((key >> s) & mask) - r,
+        ((key >> 2 * s) & mask) - r,
+    )
+
+
+_pack_key_nb = njit(cache=True, nogil=True, inline="always")(_pack_key)
+_unpack_key_nb = njit(cache=True, nogil=True, inline="always")(_unpack_key)
+
+
 def key_of(pos, tid, t, level: int) -> np.ndarray:
     """DESIGN §4 step 3 key, int64: pos (k,), cube id (k,), translation (k, 3)."""
-    r, s = 1 << level, level + 1
-    tid = np.asarray(tid, np.int64)
-    base = ((np.asarray(pos, np.int64) << 3 | tid >> 3) << 3) | (tid & 7)
     t = np.asarray(t, np.int64)
-    return (((base << s | (t[:, 2] + r)) << s | (t[:, 1] + r)) << s) | (t[:, 0] + r)
+    return _pack_key(np.asarray(pos, np.int64), np.asarray(tid, np.int64), t[:, 0], t[:, 1], t[:, 2], level)
 
 
 def split_key(key: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Inverse of :func:`key_of`: (pos int64 (k,), cube id int64 (k,), translation int64 (k, 3))."""
-    r, s = 1 << level, level + 1
-    key = np.asarray(key, np.int64)
-    mask = (1 << s) - 1
-    t = np.stack([key & mask, (key >> s) & mask, (key >> 2 * s) & mask], 1) - r
-    return key >> (3 * s + 6), (key >> 3 * s) & 63, t
+    pos, tid, tx, ty, tz = _unpack_key(np.asarray(key, np.int64), level)
+    return pos, tid, np.stack([tx, ty, tz], 1)
 
 
 def table_transforms(cube_ids: np.ndarray) -> np.ndarray:
@@ -223,7 +242,6 @@ def query(
     Returns (count, next A: a_stop when all were done, else the A whose candidates did not fit,
     entries passed over because their item was closed or earlier)."""
     r = 1 << level
-    s = level + 1
     r1 = r + 1
     vox = np.empty((r * r * r, 3), np.int64)
     hsum = np.zeros((r1, r1, r1), np.uint64)
@@ -322,8 +340,7 @@ def query(
                                 t0 = _LINEAR[wi, 0, 0] * tp[0] + _LINEAR[wi, 0, 1] * tp[1] + _LINEAR[wi, 0, 2] * tp[2]
                                 t1 = _LINEAR[wi, 1, 0] * tp[0] + _LINEAR[wi, 1, 1] * tp[1] + _LINEAR[wi, 1, 2] * tp[2]
                                 t2 = _LINEAR[wi, 2, 0] * tp[0] + _LINEAR[wi, 2, 1] * tp[1] + _LINEAR[wi, 2, 2] * tp[2]
-                                base = (a << 6) | tid
-                                out_key[count] = (((base << s | (t2 + r)) << s | (t1 + r)) << s) | (t0 + r)
+                                out_key[count] = _pack_key_nb(a, tid, t0, t1, t2, level)
                                 out_b[count] = b
                                 count += 1
                                 if track:
@@ -358,8 +375,6 @@ def best_verified(items, cand_b, cand_key, coords, nvox, level):
     """Per item b, the smallest candidate key that passes the exact check. Candidates sorted by
     (b, key). Returns (b int32 (k,), key int64 (k,), b's whose candidates all failed int32)."""
     r = 1 << level
-    s = level + 1
-    mask = (1 << s) - 1
     vox = np.empty((r * r * r, 3), np.int64)
     n = cand_b.shape[0]
     out_b = np.empty(n, np.int32)
@@ -375,9 +390,8 @@ def best_verified(items, cand_b, cand_key, coords, nvox, level):
         ok = False
         for c in range(i, j):
             key = cand_key[c]
-            t0, t1, t2 = (key & mask) - r, ((key >> s) & mask) - r, ((key >> 2 * s) & mask) - r
-            tid = (key >> 3 * s) & 63
-            if _matches(items, key >> (3 * s + 6), b, tid, t0, t1, t2, r, coords, nvox, vox):
+            a, tid, t0, t1, t2 = _unpack_key_nb(key, level)
+            if _matches(items, a, b, tid, t0, t1, t2, r, coords, nvox, vox):
                 out_b[k], out_key[k] = b, key
                 k += 1
                 ok = True

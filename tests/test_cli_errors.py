@@ -184,6 +184,11 @@ def _directory(path: Path) -> Path:
     return path
 
 
+def _translations(*options) -> list:
+    """``tsvdag build`` of a small scene with SA+T and the given options."""
+    return ["build", "scene:gyroid", "--resolution", 16, "--method", "SA+T", *options]
+
+
 BAD_INPUTS = {
     # missing files
     "missing_mesh": lambda p: ["build", p / "missing.obj", "--resolution", 16],
@@ -338,36 +343,9 @@ BAD_INPUTS = {
     ],
     "npz_no_arrays": lambda p: ["build", _npz(p, "none.npz"), "--resolution", 16],
     # options
-    "memory_limit_words": lambda p: [
-        "build",
-        "scene:gyroid",
-        "--resolution",
-        16,
-        "--method",
-        "SA+T",
-        "--memory-limit",
-        "lots",
-    ],
-    "memory_limit_zero": lambda p: [
-        "build",
-        "scene:gyroid",
-        "--resolution",
-        16,
-        "--method",
-        "SA+T",
-        "--memory-limit",
-        "0",
-    ],
-    "translations_over_8_factorial": lambda p: [
-        "build",
-        "scene:gyroid",
-        "--resolution",
-        16,
-        "--method",
-        "SA+T",
-        "--group-generators",
-        "1,0,2,3,4,5,6,7",
-    ],
+    "memory_limit_words": lambda p: _translations("--memory-limit", "lots"),
+    "memory_limit_zero": lambda p: _translations("--memory-limit", "0"),
+    "translations_over_8_factorial": lambda p: _translations("--group-generators", "1,0,2,3,4,5,6,7"),
     # outputs
     "voxelize_out_txt": lambda p: [
         "voxelize",

@@ -55,10 +55,7 @@ def build_dag(
     the 48 cube transforms).
     """
     if method == "SA+T":
-        svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
-        if search is not None:
-            search.progress = search.progress or progress
-        return build_translation_dag(svdag, translation_level, progress, group, search)
+        return build_translation_dag(source, translation_level, progress, group, search)
     if group is not None:
         return build_transform_dag(source, group, progress)
     if method not in METHODS or method == "group":

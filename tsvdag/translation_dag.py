@@ -18,6 +18,8 @@ The result is a :class:`~tsvdag.transform_dag.TransformDAG` whose pointers at ch
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from groups import named_group
@@ -96,7 +98,12 @@ def build_translation_dag(
             f"translations combine offsets with cube transforms: group {getattr(group, 'name', group)!r} "
             "is not a subgroup of the 48 cube transforms"
         )
-    options = options or SearchOptions(progress=progress)
+    # the bars follow ``progress`` too (the same report list: dataclasses.replace keeps it)
+    options = (
+        dataclasses.replace(options, progress=options.progress or progress)
+        if options
+        else SearchOptions(progress=progress)
+    )
     svdag = build_svdag(source, progress) if isinstance(source, Bricks) else source
     sa = build_transform_dag(svdag, group, progress)
     top = svdag.root_level

@@ -56,7 +56,6 @@ class Runner:
     """The task runner of the translation levels: ``run(fn, calls)`` in call order."""
 
     def __init__(self, options: SearchOptions):
-        self.options = options
         scheduler = "threads" if options.scheduler == "local" else options.scheduler
         self.remote = scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://"))
         if self.remote and options.work_dir is None:
@@ -125,8 +124,7 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
     t_start = time.perf_counter()
     n = items.shape[0]
     if n == 0:
-        z = np.zeros(0, np.int64)
-        return ps.Parents(z, z, np.zeros((0, 3), np.int64), z)
+        return ps.Parents.empty()
     order = ps.rank_order(items)
     ranked = items[order]
     fingerprint = _fingerprint(ranked, level, cube_ids)
