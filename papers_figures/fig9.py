@@ -32,7 +32,7 @@ from tqdm import tqdm
 import tsvdag
 from render.image import write_png
 from render.traverse import configure_cpu
-from tsvdag.verify import mismatch
+from tsvdag.verification import mismatch
 
 ENCODING = "tables+huffman"
 METHODS = ["SA+T", "SA", "A", "S", "svdag"]

@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from tsvdag._stdsort import std_sort_desc
+from tsvdag.std_sort import std_sort_desc
 
 CPP = r"""
 #include <algorithm>

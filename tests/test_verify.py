@@ -10,7 +10,7 @@ from groups import named_group
 from tsvdag import Bricks, TsvdagInputError, build_dag, build_svdag, make_scene, voxelize_mesh
 from tsvdag.encoding import encode
 from tsvdag.translation_dag import resolve_translations
-from tsvdag.verify import malformed, mismatch, verify
+from tsvdag.verification import malformed, mismatch, verify
 
 METHODS = ["svdag", "ssvdag-original", "ssvdag", "S", "A", "SA", "SA+T", "all"]
 

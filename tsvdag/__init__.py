@@ -23,76 +23,61 @@ True
 
 from importlib import import_module
 
-from tsvdag.bricks import Bricks, check_resolution
-from tsvdag.dag import EMPTY, SVDAG, build_svdag, expand
-from tsvdag.encoding import CONFIGS, Encoded, EncodedLevel, encode, encode_many
-from tsvdag.errors import TsvdagInputError
-from tsvdag.fileformat import read_tsvdag, write_tsvdag
-from tsvdag.inputs import load_input
-from tsvdag.meshio import load_mesh
-from tsvdag.methods import METHODS, build_dag, decode, make_group
-from tsvdag.pointer_format import PointerFormat
-from tsvdag.quadtree import (
-    QuadDAG,
-    build_quad_ssvdag,
-    build_quad_svdag,
-    build_quad_transform_dag,
-    expand_quad_svdag,
-    expand_quad_transform_dag,
-)
-from tsvdag.scenes import make_scene
-from tsvdag.stats import encoded_sizes, structure_stats
-from tsvdag.svo_io import read_svo, write_svo
-from tsvdag.transform_dag import TransformDAG
-from tsvdag.verify import verify
-from tsvdag.voxelize import fit_to_grid, voxelize_mesh, voxelize_triangles
+# Each public name and the module that defines it. Names load on first use, so that a command
+# pays only for what it touches: `tsvdag build x.svo` never imports numba (the voxelizer's JIT),
+# dask or trimesh, and only query/render import JAX (~0.5 s).
+_HOMES = {
+    "Bricks": "tsvdag.bricks",
+    "build_dag": "tsvdag.methods",
+    "build_quad_ssvdag": "tsvdag.quadtree",
+    "build_quad_svdag": "tsvdag.quadtree",
+    "build_quad_transform_dag": "tsvdag.quadtree",
+    "build_svdag": "tsvdag.dag",
+    "check_resolution": "tsvdag.bricks",
+    "CONFIGS": "tsvdag.encoding",
+    "decode": "tsvdag.methods",
+    "EMPTY": "tsvdag.dag",
+    "encode": "tsvdag.encoding",
+    "encode_many": "tsvdag.encoding",
+    "Encoded": "tsvdag.encoding",
+    "encoded_sizes": "tsvdag.stats",
+    "EncodedLevel": "tsvdag.encoding",
+    "expand": "tsvdag.dag",
+    "expand_quad_svdag": "tsvdag.quadtree",
+    "expand_quad_transform_dag": "tsvdag.quadtree",
+    "fit_to_grid": "tsvdag.voxelize",
+    "load_input": "tsvdag.inputs",
+    "load_mesh": "tsvdag.meshio",
+    "make_group": "tsvdag.methods",
+    "make_scene": "tsvdag.scenes",
+    "METHODS": "tsvdag.methods",
+    "PointerFormat": "tsvdag.pointer_format",
+    "QuadDAG": "tsvdag.quadtree",
+    "query": "tsvdag.random_access",
+    "read_svo": "tsvdag.svo_io",
+    "read_tsvdag": "tsvdag.fileformat",
+    "structure_stats": "tsvdag.stats",
+    "SVDAG": "tsvdag.dag",
+    "TransformDAG": "tsvdag.transform_dag",
+    "TsvdagInputError": "tsvdag.errors",
+    "verify": "tsvdag.verification",
+    "voxelize_mesh": "tsvdag.voxelize",
+    "voxelize_triangles": "tsvdag.voxelize",
+    "write_svo": "tsvdag.svo_io",
+    "write_tsvdag": "tsvdag.fileformat",
+}
 
-__all__ = [
-    "Bricks",
-    "CONFIGS",
-    "EMPTY",
-    "Encoded",
-    "EncodedLevel",
-    "METHODS",
-    "PointerFormat",
-    "QuadDAG",
-    "SVDAG",
-    "TransformDAG",
-    "TsvdagInputError",
-    "build_dag",
-    "build_quad_ssvdag",
-    "build_quad_svdag",
-    "build_quad_transform_dag",
-    "build_svdag",
-    "check_resolution",
-    "decode",
-    "encode",
-    "encode_many",
-    "encoded_sizes",
-    "expand",
-    "expand_quad_svdag",
-    "expand_quad_transform_dag",
-    "fit_to_grid",
-    "load_input",
-    "load_mesh",
-    "make_group",
-    "make_scene",
-    "query",
-    "read_svo",
-    "read_tsvdag",
-    "structure_stats",
-    "verify",
-    "voxelize_mesh",
-    "voxelize_triangles",
-    "write_svo",
-    "write_tsvdag",
-]
+__all__ = sorted(_HOMES)
 __version__ = "0.1.0"
 
 
 def __getattr__(name: str):
-    # query is a JAX kernel: importing JAX costs ~0.5 s, which build, encode, decode and verify
-    # (and every command but query and render) must not pay, so it loads on first use
-    if name == "query":
-        return import_module("tsvdag.random_access").query
+    if name in _HOMES:
+        value = getattr(import_module(_HOMES[name]), name)
+        globals()[name] = value  # later lookups skip this hook
+        return value
     raise AttributeError(f"module 'tsvdag' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOMES))

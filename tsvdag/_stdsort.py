@@ -7,7 +7,9 @@ insertion sort of 16-element runs). Those ties move word offsets across 16-bit b
 change encoded sizes by up to ~1 %. Replaying the same algorithm on the same input order gives
 the same permutation, and their sizes byte for byte.
 
-A sequential algorithm, compiled (numba): about 2 s for the 22 M nodes of the largest level
+This module is the kernel's source (numba); :func:`tsvdag.std_sort.std_sort_desc` calls it as
+:mod:`tsvdag.kernels` hands it out (compiled ahead of time at install, else numba's JIT).
+A sequential algorithm: about 2 s for the 22 M nodes of the largest level
 of a 65536³ scene, 8 bytes per element. Introsort's recursion on the right part is an explicit
 stack of ranges; the ranges are disjoint and each is sorted by its own contents, so the order
 in which they are finished does not change the permutation.
@@ -15,7 +17,6 @@ in which they are finished does not change the permutation.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 _THRESHOLD = 16
@@ -134,14 +135,9 @@ def _final_insertion_sort(a, k):
         _linear_insert(a, k, i)
 
 
-def std_sort_desc(keys: np.ndarray) -> np.ndarray:
-    """The permutation ``std::sort(iota(n), [&](a, b) { return keys[a] > keys[b]; })`` gives.
-
-    keys: int (n,). Returns int64 (n,) indices."""
-    k = np.ascontiguousarray(keys, np.int64)
-    a = np.arange(k.shape[0], dtype=np.int64)
-    n = a.shape[0]
-    if n > 1:
-        _introsort(a, k, 2 * (n.bit_length() - 1))
-        _final_insertion_sort(a, k)
-    return a
+@njit(cache=True, nogil=True)
+def std_sort(a, k, depth_limit):
+    """Sort ``a`` (int64 (n,), indices into ``k``) in place as ``std::sort`` with ``k[x] > k[y]``;
+    ``depth_limit`` = 2·floor(log2 n). The kernel :mod:`tsvdag.kernels` compiles ahead of time."""
+    _introsort(a, k, depth_limit)
+    _final_insertion_sort(a, k)

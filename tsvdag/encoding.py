@@ -159,7 +159,7 @@ def reference_order(p: Pointers) -> tuple[np.ndarray, list[np.ndarray]]:
     top = len(p.child_item)
     if top == 0:
         return np.arange(p.leaves.shape[0]), []
-    from tsvdag._stdsort import std_sort_desc  # numba: its import is paid only by an encoding
+    from tsvdag.std_sort import std_sort_desc
 
     built = construction_order(p)
     orders: list[np.ndarray] = [np.zeros(0, np.int64)] * top

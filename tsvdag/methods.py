@@ -9,6 +9,8 @@ octant permutations), or any researcher-defined group.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from groups import PermutationGroup, as_group, named_group, parse_elements
 from tsvdag.bricks import Bricks
 from tsvdag.dag import SVDAG, build_svdag, expand, require_3d
@@ -17,8 +19,9 @@ from tsvdag.encoding import Encoded
 from tsvdag.errors import TsvdagInputError
 from tsvdag.ssvdag import build_ssvdag
 from tsvdag.transform_dag import TransformDAG, build_transform_dag, expand_transform_dag
-from tsvdag.translation_dag import build_translation_dag, resolve_translations
-from tsvdag.translation_search import SearchOptions
+
+if TYPE_CHECKING:
+    from tsvdag.translation_search import SearchOptions
 
 GROUP_METHODS = {"S": "S", "A": "A", "SA": "SA", "all": "all"}
 METHODS = ("svdag", "ssvdag-original", "ssvdag", "S", "A", "SA", "SA+T", "all", "group")
@@ -62,6 +65,9 @@ def build_dag(
     if group is not None:
         group = as_group(group)
     if method == "SA+T":
+        # the translation search's compiled kernels (numba) load only for SA+T
+        from tsvdag.translation_dag import build_translation_dag
+
         return build_translation_dag(source, translation_level, progress, group, search)
     if group is not None:
         return build_transform_dag(source, group, progress)
@@ -82,5 +88,9 @@ def decode(structure: SVDAG | TransformDAG | Encoded, progress: bool = False) ->
     if isinstance(structure, Encoded):
         return decode_encoded(structure, progress)
     if isinstance(structure, TransformDAG):
-        return expand_transform_dag(resolve_translations(structure))
+        if structure.translation_level:
+            from tsvdag.translation_dag import resolve_translations
+
+            structure = resolve_translations(structure)
+        return expand_transform_dag(structure)
     return expand(structure)

@@ -36,6 +36,7 @@ from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution
 from tsvdag.dag import group_min
 from tsvdag.errors import TsvdagInputError
+from tsvdag.kernels import kernel
 from tsvdag.triangle_table import triangle_table
 
 _F = np.float32
@@ -230,8 +231,7 @@ def _tile_voxels(
     tile = _voxelizer_tile_index(corner, size, resolution)
     timed = face_ids is not None
     if verts.shape[0]:
-        from tsvdag.voxel_kernel import emit_voxels  # numba: ~0.25 s to import, paid only to voxelize
-
+        emit_voxels = kernel("emit_voxels")
         tri = triangle_table(verts + (-corner.astype(_F)), conservative)
         faces = face_ids[tri.kept] if timed else np.zeros(tri.kept.shape[0], np.int64)
         args = (tri.table, tri.v, tri.lo, tri.hi, tri.dominant, faces, tile, corner.astype(np.int64))

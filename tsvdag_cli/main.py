@@ -42,7 +42,6 @@ from tsvdag.stats import (
     structure_stats,
 )
 from tsvdag.svo_io import write_svo
-from tsvdag.translation_search import SearchOptions
 from tsvdag_cli import render_command
 
 ENCODINGS = ("base", "tables", "tables+huffman", "svdag32", "ssvdag")
@@ -216,6 +215,8 @@ def _load_and_build(args, method: str, group, timings: dict):
     source = tb.input_dag if tb.input_dag is not None else svdag  # an .svo file keeps its node order
     search = None
     if method == "SA+T":
+        from tsvdag.translation_search import SearchOptions  # dask and numba: SA+T alone needs them
+
         search = SearchOptions(
             scheduler=getattr(args, "scheduler", "local"),
             workers=getattr(args, "workers", None),

@@ -1,0 +1,27 @@
+"""Builds the ahead-of-time kernels (tsvdag/kernels.py): numba.pycc compiles the voxelizer's
+and the encoder's numba kernels into the extension ``tsvdag._kernels``, so a cold command
+neither imports numba nor loads JIT code. Everything else is in pyproject.toml. Without numba's
+pycc (or if the compile fails) the package installs without the extension and runs the same
+kernels through numba's JIT."""
+
+import sys
+from pathlib import Path
+
+from setuptools import setup
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+
+def extensions():
+    try:
+        from tsvdag.kernels import build_extension
+
+        ext = build_extension()
+    except Exception as e:  # no pycc in this numba: the JIT serves the same kernels
+        print(f"tsvdag: ahead-of-time kernels not built ({type(e).__name__}: {e}); the JIT serves", file=sys.stderr)
+        return []
+    ext.optional = True  # a failed compile leaves the JIT path, not a failed install
+    return [ext]
+
+
+setup(ext_modules=extensions())

@@ -1,0 +1,70 @@
+"""The ahead-of-time kernels (tsvdag.kernels) against numba's JIT of the same source: the same
+voxels, first touches and sort permutations, bit for bit; and the loader's choice."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tsvdag import kernels, make_scene, voxelize_mesh
+from tsvdag._stdsort import std_sort as jit_std_sort
+from tsvdag.std_sort import std_sort_desc
+from tsvdag.voxel_kernel import emit_voxels as jit_emit_voxels
+
+aot = pytest.mark.skipif(not kernels.compiled_ahead(), reason="the ahead-of-time kernels are not built here")
+
+
+def test_a_checkout_with_an_extension_serves_it_and_current():
+    """An installed extension is current (built from the source on disk), else the loader falls
+    back: a stale one would mean the install did not rebuild it."""
+    try:
+        import tsvdag._kernels as ext
+    except ImportError:
+        pytest.skip("no extension built in this checkout")
+    assert ext.source_hash() == kernels.source_hash()
+    assert kernels.compiled_ahead()
+
+
+def test_jit_switch_and_no_numba_on_the_build_path():
+    """TSVDAG_JIT=1 serves numba's JIT; without it, a build from an .svo file (sort kernel
+    included) and a voxelization never import numba when the extension is built."""
+    code = (
+        "import sys, numpy as np; from tsvdag import kernels, make_scene, voxelize_mesh, build_dag, encode;"
+        "v, f = make_scene('primitives'); b = voxelize_mesh(v, f, 64); encode(build_dag(b, 'SA'), 'base');"
+        "print(kernels.compiled_ahead(), 'numba' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    if out[0] == "True":
+        assert out[1] == "False"
+    env = {"TSVDAG_JIT": "1", "PATH": ""}
+    jit = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert jit.stdout.split() == ["False", "True"]
+
+
+@aot
+def test_sort_kernels_agree():
+    rng = np.random.default_rng(7)
+    for n in (2, 17, 100, 5000, 70000):
+        for high in (2, 50, 1 << 40):
+            k = rng.integers(0, high, n).astype(np.int64)
+            a, b = np.arange(n, dtype=np.int64), np.arange(n, dtype=np.int64)
+            depth = 2 * (n.bit_length() - 1)
+            kernels.kernel("std_sort")(a, k, depth)
+            jit_std_sort(b, k, depth)
+            assert np.array_equal(a, b)
+            assert np.array_equal(std_sort_desc(k), a)
+
+
+@aot
+def test_voxel_kernels_agree_on_scenes():
+    """The whole voxelizer through each kernel: bricks and first-touch times equal."""
+    for scene, res, sep in (("primitives", 128, 6), ("gyroid", 64, 26), ("primitives", 256, 26)):
+        v, f = make_scene(scene)
+        got = voxelize_mesh(v, f, res, sep, times=True)
+        kernels._loaded["emit_voxels"] = jit_emit_voxels
+        try:
+            want = voxelize_mesh(v, f, res, sep, times=True)
+        finally:
+            kernels._loaded.pop("emit_voxels")
+        assert got[0].equals(want[0]) and np.array_equal(got[1], want[1])

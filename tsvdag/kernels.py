@@ -1,0 +1,93 @@
+"""The compiled kernels of a cold command, built ahead of time by the install.
+
+Two numba kernels sit on every build's path: the voxelizer's triangle tests
+(:func:`tsvdag.voxel_kernel.emit_voxels`) and the encoder's replay of ``std::sort``
+(:func:`tsvdag._stdsort.std_sort`). Through numba's JIT a cold process pays for them before any
+work: ~0.3 s to import numba (which imports scipy), ~0.1 s per kernel to load it from numba's
+cache, ~70 MiB of memory. So ``pip install`` compiles them ahead of time into the extension
+module ``tsvdag._kernels`` (``numba.pycc``, driven by ``setup.py`` through :func:`build_extension`),
+from the same Python source, and :func:`kernel` hands out that build when it was made from the
+source on disk: the extension carries a hash of the kernel modules (:func:`source_hash`). An
+edited kernel, a checkout without a build, or ``TSVDAG_JIT=1`` get numba's JIT of the same
+function instead, with the same results.
+
+The ahead-of-time functions hold the GIL while they run (pycc has no ``nogil``); the tiled build
+runs its tiles in worker processes, and the translation search, which runs kernels on threads,
+keeps its own JIT kernels (:mod:`search.window_hash`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from importlib import import_module
+from pathlib import Path
+
+# name -> (module holding the numba source, pycc signature)
+KERNELS = {
+    "emit_voxels": (
+        "tsvdag.voxel_kernel",
+        "UniTuple(i8, 3)(f4[:, ::1], f4[:, :, ::1], f4[:, ::1], f4[:, ::1], i8[::1], i8[::1], i8, i8[::1], "
+        "i8[::1], i8[::1], i8, b1, i8[::1], u8[::1], u8[::1], u8[::1], u8[::1])",
+    ),
+    "std_sort": ("tsvdag._stdsort", "void(i8[::1], i8[::1], i8)"),
+}
+# every module whose text the kernels are compiled from (triangle_table: the table's columns)
+SOURCES = ("voxel_kernel.py", "_stdsort.py", "triangle_table.py", "kernels.py")
+EXTENSION = "tsvdag._kernels"
+
+_loaded: dict[str, object] = {}
+
+
+def source_hash() -> int:
+    """A 63-bit hash of the kernels' source files, compiled into the extension."""
+    h = hashlib.sha256()
+    here = Path(__file__).parent
+    for name in SOURCES:
+        h.update((here / name).read_bytes())
+    return int.from_bytes(h.digest()[:8], "little") >> 1
+
+
+def _ahead_of_time():
+    """The extension module if it exists and was built from this source, else None."""
+    if os.environ.get("TSVDAG_JIT"):
+        return None
+    try:
+        module = import_module(EXTENSION)
+    except ImportError:
+        return None
+    return module if module.source_hash() == source_hash() else None
+
+
+def kernel(name: str):
+    """The compiled kernel ``name`` of :data:`KERNELS`: ahead of time if built from this source,
+    else numba's JIT (``cache=True``: compiled once per machine)."""
+    if name not in _loaded:
+        aot = _ahead_of_time()
+        if aot is not None:
+            _loaded[name] = getattr(aot, name)
+        else:
+            _loaded[name] = getattr(import_module(KERNELS[name][0]), name)
+    return _loaded[name]
+
+
+def compiled_ahead() -> bool:
+    """Whether :func:`kernel` serves the ahead-of-time build (for statistics and tests)."""
+    return _ahead_of_time() is not None
+
+
+def build_extension():
+    """The setuptools Extension that compiles :data:`KERNELS` ahead of time (``setup.py``)."""
+    from numba.pycc import CC
+
+    cc = CC(EXTENSION.rsplit(".", 1)[1])
+    cc.output_dir = str(Path(__file__).parent)
+    for name, (module, signature) in KERNELS.items():
+        cc.export(name, signature)(getattr(import_module(module), name).py_func)
+    digest = source_hash()
+
+    def source_hash_() -> int:
+        return digest
+
+    cc.export("source_hash", "i8()")(source_hash_)
+    return cc.distutils_extension()
