@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from setuptools import setup
+from setuptools.errors import CompileError
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -20,7 +21,18 @@ def extensions():
     except Exception as e:  # no pycc in this numba: the JIT serves the same kernels
         print(f"tsvdag: ahead-of-time kernels not built ({type(e).__name__}: {e}); the JIT serves", file=sys.stderr)
         return []
-    ext.optional = True  # a failed compile leaves the JIT path, not a failed install
+    # a failed compile leaves the JIT path, not a failed install: setuptools skips an optional
+    # extension on a CompileError, and pycc raises numba's own errors
+    ext.optional = True
+    prepare = ext._prepare_object_files
+
+    def guarded(build_ext):
+        try:
+            prepare(build_ext)
+        except Exception as e:
+            raise CompileError(f"tsvdag: ahead-of-time kernels not built ({type(e).__name__}: {e})") from e
+
+    ext._prepare_object_files = guarded
     return [ext]
 
 

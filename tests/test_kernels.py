@@ -68,3 +68,26 @@ def test_voxel_kernels_agree_on_scenes():
         finally:
             kernels._loaded.pop("emit_voxels")
         assert got[0].equals(want[0]) and np.array_equal(got[1], want[1])
+
+
+def test_merge_entries_against_numpy():
+    """Sorted distinct keys, OR-ed masks, lexicographically least (major, minor) per key, for
+    keys narrow enough for the packed sort and wide ones (argsort)."""
+    from tsvdag.voxelize import key_order, merge_entries
+
+    rng = np.random.default_rng(3)
+    for n, high in ((1, 5), (1000, 50), (50000, 1 << 27), (3000, 1 << 63)):
+        keys = rng.integers(0, high, n, dtype=np.uint64)
+        masks = np.uint64(1) << rng.integers(0, 64, n, dtype=np.uint64)
+        major = rng.integers(0, 4, n, dtype=np.uint64)
+        minor = rng.integers(0, 1 << 40, n, dtype=np.uint64)
+        assert np.array_equal(np.sort(keys), keys[key_order(keys)])
+        k, m, a, b = merge_entries(keys, masks, major, minor)
+        want = np.unique(keys)
+        assert np.array_equal(k, want)
+        for j in rng.choice(len(want), min(len(want), 50), replace=False):
+            sel = keys == want[j]
+            assert m[j] == np.bitwise_or.reduce(masks[sel])
+            assert (a[j], b[j]) == min(zip(major[sel], minor[sel], strict=True))
+        k2, m2, a2, b2 = merge_entries(keys, masks, None, None, timed=False)
+        assert np.array_equal(k2, k) and np.array_equal(m2, m) and a2.size == b2.size == 0

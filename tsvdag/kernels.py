@@ -11,9 +11,10 @@ source on disk: the extension carries a hash of the kernel modules (:func:`sourc
 edited kernel, a checkout without a build, or ``TSVDAG_JIT=1`` get numba's JIT of the same
 function instead, with the same results.
 
-The ahead-of-time functions hold the GIL while they run (pycc has no ``nogil``); the tiled build
-runs its tiles in worker processes, and the translation search, which runs kernels on threads,
-keeps its own JIT kernels (:mod:`search.window_hash`).
+The ahead-of-time functions release the GIL while they run, as the JIT ones do (``nogil``), so
+that threads voxelize tiles side by side: pycc has no such option, so the build compiles its
+exports with numba's ``release_gil`` flag set (:func:`_nogil_exports`). The translation search
+keeps its own JIT kernels (:mod:`search.window_hash`): its jobs run for minutes.
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ KERNELS = {
         "tsvdag.voxel_kernel",
         "UniTuple(i8, 3)(f4[:, ::1], f4[:, :, ::1], f4[:, ::1], f4[:, ::1], i8[::1], i8[::1], i8, i8[::1], "
         "i8[::1], i8[::1], i8, b1, i8[::1], u8[::1], u8[::1], u8[::1], u8[::1])",
+    ),
+    "merge_bricks": (
+        "tsvdag.voxel_kernel",
+        "i8(i8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1])",
     ),
     "std_sort": ("tsvdag._stdsort", "void(i8[::1], i8[::1], i8)"),
 }
@@ -76,9 +81,26 @@ def compiled_ahead() -> bool:
     return _ahead_of_time() is not None
 
 
+def _nogil_exports() -> None:
+    """Make pycc compile its Python wrappers with the GIL released around the kernel: its
+    compiler builds them from a fresh ``Flags()``, whose ``release_gil`` is what ``nogil=True``
+    sets for the JIT (tests/test_kernels.py checks that two threads overlap)."""
+    from numba.core.compiler import Flags
+    from numba.pycc import compiler
+
+    class NoGilFlags(Flags):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.release_gil = True
+
+    compiler.Flags = NoGilFlags
+
+
 def build_extension():
     """The setuptools Extension that compiles :data:`KERNELS` ahead of time (``setup.py``)."""
     from numba.pycc import CC
+
+    _nogil_exports()
 
     cc = CC(EXTENSION.rsplit(".", 1)[1])
     cc.output_dir = str(Path(__file__).parent)

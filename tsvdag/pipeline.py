@@ -183,11 +183,13 @@ def mesh_tile_task(
     origin: np.ndarray,
     faces_near: np.ndarray,
     keep_bricks: bool = False,
+    threads: int = 1,
 ):
     """Voxelize and build tile ``index`` (box [origin, origin + size)³) of a mesh in grid
     coordinates; ``mesh``: (grid vertices float32 (V, 3), faces int64 (F, 3)), or None to read
     them memory-mapped from the work dir. Returns (summary, the TileDAG unless it was stored,
-    its bricks on the tile's grid if ``keep_bricks``)."""
+    its bricks on the tile's grid if ``keep_bricks``); ``threads``: for the authors' tiles
+    within it (:func:`tsvdag.voxelize.voxelize_box`)."""
     if mesh is None:
         mesh = (
             np.load(Path(work_dir) / "vertices.npy", mmap_mode="r"),
@@ -195,7 +197,9 @@ def mesh_tile_task(
         )
     vertices, faces = mesh
     # with first-touch times, so that every level is numbered as the authors' tools number it
-    bricks, times = voxelize_box(vertices, faces, resolution, origin, size, separability, faces_near, times=True)
+    bricks, times = voxelize_box(
+        vertices, faces, resolution, origin, size, separability, faces_near, times=True, threads=threads
+    )
     local = on_tile_grid(bricks, size)
     tile, summary = _tile_result(index, size, local, times)
     summary["peak_rss_mb"] = peak_rss_mb()
@@ -258,10 +262,14 @@ def build_svdag_tiled(
     keep = size == resolution and wd is None  # the whole grid in one tile in memory: keep its bricks
     mesh = None if wd is not None else (grid, faces)
     common = (None if wd is None else str(wd), mesh, resolution, size, separability)
-    calls = [common + (k, origins[k], near[k], keep) for k in todo if k not in done]
+    engine = Engine(scheduler, workers, len(todo) - len(done))
+    # a task that runs alone in this process has every core (but for --scheduler synchronous,
+    # one thread by definition); tasks side by side have one each
+    alone = len(todo) - len(done) <= 1 and scheduler != "synchronous"
+    threads = engine.workers if alone else 1
+    calls = [common + (k, origins[k], near[k], keep, threads) for k in todo if k not in done]
     timings["plan"] = time.perf_counter() - t0
 
-    engine = Engine(scheduler, workers, len(calls))
     sampler = MemorySampler(engine.pids)
     in_memory: dict[int, tuple] = {}
     try:

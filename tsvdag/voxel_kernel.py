@@ -155,3 +155,36 @@ def emit_voxels(
                 n_out += 1
         col0 = 0
     return n_out, table.shape[0], 0
+
+
+@njit(cache=True, nogil=True)
+def merge_bricks(order, keys, masks, major, minor, out_keys, out_masks, out_major, out_minor):
+    """Merge brick entries visited in key order: each distinct key once, with the OR of its
+    entries' masks and their earliest first touch (``major``, then ``minor``). Returns the number
+    of distinct keys, written to the front of the ``out_*`` arrays.
+
+    order: int64 (n,), a permutation that sorts ``keys``; keys, masks: uint64 (n,); major,
+    minor: uint64 (n,), or both (0,) for no times (then ``out_major``/``out_minor`` too).
+    One linear pass in place of numpy's gathers, ``reduceat`` and the two-word minimum.
+    """
+    n = order.shape[0]
+    timed = major.shape[0] == n and n > 0
+    out = 0
+    for r in range(n):
+        i = order[r]
+        k = keys[i]
+        if out and out_keys[out - 1] == k:
+            out_masks[out - 1] |= masks[i]
+            if timed and (
+                major[i] < out_major[out - 1] or (major[i] == out_major[out - 1] and minor[i] < out_minor[out - 1])
+            ):
+                out_major[out - 1] = major[i]
+                out_minor[out - 1] = minor[i]
+            continue
+        out_keys[out] = k
+        out_masks[out] = masks[i]
+        if timed:
+            out_major[out] = major[i]
+            out_minor[out] = minor[i]
+        out += 1
+    return out

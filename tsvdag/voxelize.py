@@ -34,14 +34,13 @@ import numpy as np
 
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution
-from tsvdag.dag import group_min
 from tsvdag.errors import TsvdagInputError
 from tsvdag.kernels import kernel
 from tsvdag.triangle_table import triangle_table
 
 _F = np.float32
 CHUNK_COLUMNS = 1 << 20  # bounding boxes' columns per chunk when finding the triangles near boxes
-CHUNK_VOXELS = 1 << 21  # brick entries emitted per kernel call (32 B each)
+CHUNK_VOXELS = 1 << 18  # brick entries emitted per kernel call (32 B each, and as much scratch)
 
 
 def fit_to_grid(vertices: np.ndarray, resolution: int) -> np.ndarray:
@@ -240,12 +239,47 @@ def _tile_voxels(
         start = np.zeros(2, np.int64)
         while start[0] < tri.table.shape[0]:
             n, start[0], start[1] = emit_voxels(*args, start, *out)
-            keys, masks, major, minor = (a[:n] for a in out)
-            parts.append(_reduce_bricks(keys, masks, np.stack([major, minor], axis=1) if timed else None))
+            parts.append(merge_entries(*(a[:n] for a in out), timed))
+        del out
     if not parts:
         return np.zeros(0, np.uint64), np.zeros(0, np.uint64), np.zeros((0, 2), np.uint64) if timed else None
-    keys, masks, times = zip(*parts, strict=True)
-    return _reduce_bricks(np.concatenate(keys), np.concatenate(masks), np.concatenate(times) if timed else None)
+    if len(parts) == 1:  # one chunk: sorted and merged already
+        keys, masks, major, minor = parts[0]
+    else:
+        keys, masks, major, minor = merge_entries(*(np.concatenate(a) for a in zip(*parts, strict=True)), timed)
+    return keys, masks, np.stack([major, minor], axis=1) if timed else None
+
+
+def key_order(keys: np.ndarray) -> np.ndarray:
+    """int64 (n,): a permutation that sorts the uint64 ``keys``. Where the keys' spread and their
+    indices fit one 64-bit word together (always within a tile), numpy sorts those words (its
+    vectorised sort, ~3x faster than ``argsort``); ties in either order."""
+    n = keys.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64)
+    lo = keys.min()
+    index_bits = max(int(n - 1).bit_length(), 1)
+    if int(keys.max() - lo).bit_length() + index_bits > 64:
+        return np.argsort(keys)
+    words = (keys - lo) << np.uint64(index_bits)
+    words |= np.arange(n, dtype=np.uint64)
+    words.sort()
+    words &= np.uint64((1 << index_bits) - 1)
+    return words.view(np.int64)
+
+
+def merge_entries(keys, masks, major, minor, timed: bool = True) -> tuple:
+    """Sorted distinct brick keys of the entries, each with the OR of its masks and (if
+    ``timed``) its earliest first touch: (keys, masks, major, minor) uint64, each (m,); the
+    time arrays are (0,) when not ``timed``. The entries' arrays are uint64 (n,), left as they
+    are (the kernel :func:`tsvdag.voxel_kernel.merge_bricks` writes new ones)."""
+    n = keys.shape[0]
+    none = np.zeros(0, np.uint64)
+    out = [np.empty(n, np.uint64), np.empty(n, np.uint64)]
+    out += [np.empty(n, np.uint64), np.empty(n, np.uint64)] if timed else [none, none]
+    times = (np.ascontiguousarray(major), np.ascontiguousarray(minor)) if timed else (none, none)
+    m = kernel("merge_bricks")(key_order(keys), np.ascontiguousarray(keys), np.ascontiguousarray(masks), *times, *out)
+    return tuple(a[:m] if a.shape[0] else a for a in out)
 
 
 def first_touch(tile: int, face: np.ndarray, vox: np.ndarray) -> np.ndarray:
@@ -268,15 +302,14 @@ def _voxelizer_tile_index(corner: np.ndarray, size: int, resolution: int) -> int
 
 
 def _reduce_bricks(keys: np.ndarray, bits: np.ndarray, times: np.ndarray | None):
-    """Sorted distinct brick keys with their OR-ed masks and, with ``times``, the earliest time
-    per brick: (keys, masks, times or None)."""
+    """Sorted distinct brick keys with their OR-ed masks and, with ``times`` (uint64 (n, 2)),
+    the earliest time per brick: (keys, masks, times or None)."""
     if keys.size == 0:
         return keys, bits, times
-    order = np.argsort(keys)  # any order within a brick: masks are OR-ed and times reduced by min
-    k = keys[order]
-    starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
-    masks = np.bitwise_or.reduceat(bits[order], starts)
-    return k[starts], masks, None if times is None else group_min(times[order], starts)
+    timed = times is not None
+    major, minor = (times[:, 0], times[:, 1]) if timed else (None, None)
+    k, m, a, b = merge_entries(keys.astype(np.uint64), bits.astype(np.uint64), major, minor, timed)
+    return k, m, np.stack([a, b], axis=1) if timed else None
 
 
 def _assemble(resolution: int, parts: list[tuple], tile_size: int, with_times: bool = False):
@@ -337,6 +370,7 @@ def voxelize_box(
     separability: int = 6,
     triangles: np.ndarray | None = None,
     times: bool = False,
+    threads: int = 1,
 ):
     """The voxels of :func:`voxelize_triangles` inside the box [origin, origin + size)³, bit-exact,
     computed from the triangles near the box only (the unit of work of a tiled build).
@@ -348,6 +382,8 @@ def voxelize_box(
             (as :func:`faces_near_boxes` gives; extra faces are harmless, missing ones are lost).
             Without it every face's bounding box is checked, O(F) per call.
         times: also return each brick's first touch (:func:`first_touch`), uint64 (n, 2).
+        threads: the authors' tiles of a wide box are voxelized on this many threads (the
+            kernel and numpy release the GIL); 1 where the caller runs boxes in parallel.
     Returns: sorted :class:`Bricks` of the whole grid holding only the box's voxels (and the
     times); the boxes of :func:`tile_origins`, concatenated in that order, give
     ``voxelize_triangles``' arrays.
@@ -370,10 +406,18 @@ def voxelize_box(
         return (empty, np.zeros((0, 2), np.uint64)) if times else empty
     verts = np.asarray(grid_vertices, dtype=_F)[f]
     s, pieces = _region_pieces(verts.min(axis=1), verts.max(axis=1), resolution, origin[0], size)
-    parts = [
-        _tile_voxels(verts[near], corner, s, lower, upper, conservative, resolution, ids[near] if times else None)
-        for corner, lower, upper, near in pieces
-    ]
+
+    def one_tile(piece) -> tuple:
+        corner, lower, upper, near = piece
+        return _tile_voxels(
+            verts[near], corner, s, lower, upper, conservative, resolution, ids[near] if times else None
+        )
+
+    if threads <= 1 or len(pieces) == 1:
+        parts = [one_tile(piece) for piece in pieces]
+    else:
+        with ThreadPoolExecutor(max_workers=min(threads, len(pieces))) as pool:
+            parts = list(pool.map(one_tile, pieces))
     return _assemble(resolution, parts, s, times)
 
 
