@@ -99,6 +99,8 @@ def merge_tiles(resolution: int, size: int, tiles: Sequence[TileDAG]) -> SVDAG:
     timed = all(t.times is not None for t in tiles)
     if not timed and any(t.times is not None for t in tiles):
         raise TsvdagInputError("tiles with and without first-touch times cannot be merged")
+    if size == resolution and timed:  # one tile is the grid: its DAG, numbered by first touch, is the SVDAG
+        return SVDAG(resolution, np.asarray(tiles[0].leaves), tuple(np.asarray(n) for n in tiles[0].nodes))
     times = [t.times[0] for t in tiles] if timed else None
     leaves, inverse = np.unique(np.concatenate([t.leaves for t in tiles]), return_inverse=True)
     counts = [t.leaves.shape[0] for t in tiles]
