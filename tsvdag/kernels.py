@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import platform
 from importlib import import_module
 from pathlib import Path
 
@@ -104,6 +105,10 @@ def build_extension():
 
     cc = CC(EXTENSION.rsplit(".", 1)[1])
     cc.output_dir = str(Path(__file__).parent)
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        # SSE4.1's roundsd turns the kernels' floor and ceil into one instruction instead of a call
+        # into libm (~15 % of the voxelizer); every x86-64 CPU since 2009 has x86-64-v2
+        cc.target_cpu = "x86-64-v2"
     for name, (module, signature) in KERNELS.items():
         cc.export(name, signature)(getattr(import_module(module), name).py_func)
     digest = source_hash()
