@@ -83,3 +83,26 @@ def test_random_grids_round_trip(log_res, density, seed):
         assert len(np.unique(rows, axis=0)) == len(rows)
     svo = svo_level_counts(bricks)
     assert all(d <= s for d, s in zip(dag.level_counts(), svo, strict=True))
+
+
+def test_is_reduced_and_tree_counts_without_expanding():
+    """An SVDAG is reduced and its tree counts are those of its voxels; a DAG with a repeated
+    leaf, an unreferenced item or an empty leaf is not reduced (its file is expanded and built)."""
+    from tsvdag.dag import SVDAG, is_reduced, tree_counts
+    from tsvdag.stats import svo_level_counts
+
+    rng = np.random.default_rng(5)
+    for density in (0.001, 0.05, 0.5):
+        bricks = Bricks.from_dense(rng.random((32,) * 3) < density)
+        dag = build_svdag(bricks)
+        assert is_reduced(dag)
+        assert tree_counts(dag) == (bricks.num_voxels, svo_level_counts(bricks))
+    dag = build_svdag(Bricks.from_dense(rng.random((16,) * 3) < 0.3))
+    twice = SVDAG(dag.resolution, np.append(dag.leaves, dag.leaves[:1]), dag.nodes)  # a leaf repeated, unreferenced
+    assert not is_reduced(twice)
+    rows = dag.nodes[0].copy()
+    rows[rows == 0] = dag.leaves.shape[0]  # leaf 0's references moved to a copy of it
+    copy = SVDAG(dag.resolution, np.append(dag.leaves, dag.leaves[0]), (rows, *dag.nodes[1:]))
+    assert not is_reduced(copy) and tree_counts(copy) == tree_counts(dag)
+    empty_leaf = SVDAG(dag.resolution, np.where(np.arange(dag.leaves.shape[0]) == 0, 0, dag.leaves), dag.nodes)
+    assert not is_reduced(empty_leaf)

@@ -221,6 +221,47 @@ def walk_nodes(nodes: tuple[np.ndarray, ...]) -> Iterator[tuple[np.ndarray, np.n
         yield keys, items
 
 
+def is_reduced(dag: SVDAG) -> bool:
+    """Whether ``dag`` is already the SVDAG of its voxels, up to the numbering of its items: no
+    empty leaf or node, no two equal items on a level, every item below the root referenced.
+    (Bottom up, distinct rows of distinct children are distinct subtrees.) An ``.svo`` file of
+    the authors' tools is; then its counts are the SVDAG's without building it again."""
+    leaves = dag.leaves
+    if leaves.shape[0] == 0 or not np.all(leaves) or np.unique(leaves).shape[0] != leaves.shape[0]:
+        return False
+    below = leaves.shape[0]
+    for rows in dag.nodes:
+        present = rows != EMPTY
+        if rows.shape[0] == 0 or not present.any(axis=1).all():
+            return False
+        if distinct_rows(np.ascontiguousarray(rows, np.int32))[0].shape[0] != rows.shape[0]:
+            return False
+        referenced = np.zeros(below, bool)
+        referenced[rows[present]] = True
+        if not referenced.all():
+            return False
+        below = rows.shape[0]
+    return below == 1
+
+
+def tree_counts(dag: SVDAG) -> tuple[int, list[int]]:
+    """(voxels, SVO items per level 2 .. root) of the tree a DAG without empty items encodes:
+    each item counted once per path from the root (its multiplicity), without expanding it."""
+    require_3d(dag, "count")
+    mult = np.ones(1, np.int64)
+    counts = [1]
+    for li in range(len(dag.nodes) - 1, -1, -1):
+        rows = dag.nodes[li]
+        below = dag.nodes[li - 1].shape[0] if li else dag.leaves.shape[0]
+        parent, slot = np.nonzero(rows != EMPTY)
+        child = np.zeros(below, np.int64)
+        np.add.at(child, rows[parent, slot], mult[parent])
+        mult = child
+        counts.append(int(mult.sum()))
+    voxels = int(np.dot(mult, np.bitwise_count(dag.leaves).astype(np.int64))) if dag.leaves.shape[0] else 0
+    return voxels, counts[::-1]
+
+
 def require_3d(structure, action: str) -> None:
     """TsvdagInputError when a 2D (quadtree) structure reaches code that is 3D only."""
     if getattr(structure, "dims", 3) != 3:
