@@ -25,7 +25,9 @@ offsets across 16-bit boundaries): we replay the authors' unstable ``std::sort``
 construction order, so that sizes agree byte for byte (:func:`construction_order`,
 :mod:`tsvdag._stdsort`).
 
-Size = 2·words + 8·leaves + 8·table entries.
+Size = 2·words + 8·leaves + 8·table entries. :func:`encoded_sizes_of` computes it without
+laying out the words: the words of each pointer and their prefix sums over the nodes (the
+children's offsets) by the encoder's own helpers, per level for all configs at once.
 
 ``ssvdag`` is the baseline encoding of Villanueva et al. 2016 for mirror-only structures and
 ``svdag32`` that of Kämpe et al. 2013 (a 32-bit child mask, then 32-bit offsets).
@@ -33,8 +35,9 @@ Size = 2·words + 8·leaves + 8·table entries.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -44,9 +47,19 @@ from tsvdag.construction_order import level_orders
 from tsvdag.dag import EMPTY, SVDAG, level_bar, require_3d
 from tsvdag.errors import TsvdagInputError
 from tsvdag.huffman import canonical_codes, code_lengths
-from tsvdag.pointer_format import CONFIGS, MAX_ONE_WORD_TABLE, MAX_WORDS, PointerFormat, transform_bits
+from tsvdag.pointer_format import CONFIGS, MAX_ONE_WORD_TABLE, MAX_WORDS, TABLED, PointerFormat, transform_bits
 
-__all__ = ["CONFIGS", "Encoded", "EncodedLevel", "Pointers", "encode", "encode_each", "encode_many", "pointers_of"]
+__all__ = [
+    "CONFIGS",
+    "Encoded",
+    "EncodedLevel",
+    "Pointers",
+    "encode",
+    "encode_each",
+    "encode_many",
+    "encoded_sizes_of",
+    "pointers_of",
+]
 
 HUFFMAN_LIMIT = 16
 TABLE_ENTRY_WORDS = 4
@@ -166,9 +179,12 @@ def reference_order(p: Pointers) -> tuple[np.ndarray, list[np.ndarray]]:
     orders[top - 1] = np.zeros(1, np.int64)
     leaf_order = None
     for li in range(top - 1, -1, -1):
-        rows = p.child_item[li][orders[li]]
+        c = p.child_item[li]
+        # counts ignore the parents' order: a level kept whole needs no gather of its rows
+        rows = (c if orders[li].shape[0] == c.shape[0] else np.take(c, orders[li], axis=0)).ravel()
         n_child = p.leaves.shape[0] if li == 0 else p.child_item[li - 1].shape[0]
-        refs = np.bincount(rows[rows != EMPTY], minlength=n_child)
+        refs = np.bincount(np.compress(rows != EMPTY, rows), minlength=n_child)
+        del rows
         start = built[li]
         order = start[std_sort_desc(refs[start])]
         order = order[refs[order] > 0]
@@ -215,8 +231,8 @@ class Encoded:
         return 2 * words + 8 * int(self.leaves.shape[0]) + 8 * entries
 
 
-EMIT_POINTERS = 1 << 22  # pointers laid out at once (_emit)
-_KEY_BITS = 31  # distinct-pointer key = index << 31 | transform id (16 bits) | 3 x 5 offset bits
+EMIT_POINTERS = 1 << 22  # pointers laid out at once (_emit, encoded_sizes_of)
+_KEY_BITS = 31  # distinct-pointer key = child rank << 31 | transform id (16 bits) | 3 x 5 offset bits
 
 
 def _transform_key(tid: np.ndarray, off: np.ndarray | None) -> np.ndarray:
@@ -252,24 +268,18 @@ def encode_many(structure, configs, progress: bool = False) -> dict[str, Encoded
 
 def encode_each(structure, configs, progress: bool = False) -> Iterator[tuple[str, Encoded]]:
     """(config, :func:`encode` in it) for each of ``configs``, one at a time, sharing the work of
-    :func:`encode_many`: a caller that keeps only sizes holds one encoding at once."""
-    for config in configs:
-        if config not in CONFIGS:
-            raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
-    p = pointers_of(structure)
-    for config in configs:
-        _check_config(p, config)
+    :func:`encode_many`: a caller that keeps only sizes holds one encoding at once (and one that
+    needs only the sizes calls :func:`encoded_sizes_of`)."""
+    p = _checked_pointers(structure, configs)
     with level_bar(progress, len(configs) * len(p.child_item) + 1, f"encode {'/'.join(configs)}") as bar:
         leaf_order, orders = reference_order(p)
         bar.update()  # the reference-count order costs about one level
         for config in configs:
-            child_index = np.full(p.leaves.shape[0], -1, np.int64)
-            child_index[leaf_order] = np.arange(leaf_order.shape[0])
+            child_rank, child_offsets = _ranks(leaf_order, p.leaves.shape[0]), None
             levels = []
             for li, order in enumerate(orders):
-                levels.append(_encode_level(p, li, order, child_index, config))
-                child_index = np.full(p.child_item[li].shape[0], -1, np.int64)
-                child_index[order] = levels[-1].node_offsets
+                levels.append(_encode_level(p, li, order, child_rank, child_offsets, config))
+                child_rank, child_offsets = _ranks(order, p.child_item[li].shape[0]), levels[-1].node_offsets
                 bar.update()
             yield (
                 config,
@@ -285,6 +295,58 @@ def encode_each(structure, configs, progress: bool = False) -> Iterator[tuple[st
             del levels
 
 
+def encoded_sizes_of(structure, configs, progress: bool = False) -> dict[str, int]:
+    """Bytes of ``structure`` in each of ``configs``: ``encode(structure, c).size_bytes``, the
+    same numbers, without laying out the encoding (§5; ``progress``: a bar over the levels).
+
+    A size is 2·words + 8·leaves + 8·table entries, and a level's words are its headers plus the
+    words of its pointers, whose widths depend on the children's word offsets, which are the
+    prefix sums of the child level's node lengths. So per level and config this computes the
+    words of each pointer (by the encoder's own rules: :func:`_stored_values`, the one owner of
+    the widths, the table choice and the Huffman lengths) and their prefix sums over the nodes
+    (:func:`_layout`, the encoder's too). It skips what only the file needs: the stored value of
+    each pointer, the uint16 words and headers it is written into (:func:`_emit`), the leaves in
+    stored order, and every level's node offsets but the one below. (The tables' per distinct
+    pointer work, entries included, is the encoder's whole: it is small beside the pointers.)
+
+    Levels run in the outer loop, so that what the configs share is computed once per level: the
+    pointers in stored order (:func:`_stored_pointers`) and, for the tabled configs, their
+    distinct pointers (the level's sort, :func:`_distinct_pointers`); the reference-count order
+    once for all. Memory: per level a few bytes per pointer (as the encoder's), per config the
+    node offsets of the level below."""
+    p = _checked_pointers(structure, configs)
+    tabled = any(c in TABLED for c in configs)
+    with level_bar(progress, len(p.child_item) + 1, f"sizes {'/'.join(configs)}") as bar:
+        leaf_order, orders = reference_order(p)
+        bar.update()
+        sizes = dict.fromkeys(configs, 8 * int(leaf_order.shape[0]))
+        child_offsets = dict.fromkeys(configs)  # per config: the child level's node offsets, None for leaves
+        child_rank = _ranks(leaf_order, p.leaves.shape[0])
+        for li, order in enumerate(orders):
+            lp = _stored_pointers(p, li, order, child_rank)
+            dist = _distinct_pointers(lp) if tabled else None
+            blocks = _blocks(lp.first)
+            for config in configs:
+                stored = _stored_values(p, li, lp, dist, child_offsets[config], config)
+                pointer_words = _pointer_words(stored, lp.first, blocks, li)
+                child_offsets[config], words = _layout(lp.first, pointer_words, _header_words(config), blocks)
+                sizes[config] += 2 * words + 8 * int(stored.table.shape[0])
+            child_rank = _ranks(order, p.child_item[li].shape[0])
+            bar.update()
+    return sizes
+
+
+def _checked_pointers(structure, configs) -> Pointers:
+    """The pointers of ``structure``, refused for an unknown config or one that cannot hold them."""
+    for config in configs:
+        if config not in CONFIGS:
+            raise TsvdagInputError(f"unknown encoding {config!r}; choose one of {', '.join(CONFIGS)}")
+    p = pointers_of(structure)
+    for config in configs:
+        _check_config(p, config)
+    return p
+
+
 def _check_config(p: Pointers, config: str) -> None:
     """Refuse an encoding that cannot hold the structure's transforms."""
     group = p.group
@@ -297,56 +359,152 @@ def _check_config(p: Pointers, config: str) -> None:
         )
 
 
-def _encode_level(p: Pointers, li: int, order: np.ndarray, child_index: np.ndarray, config: str) -> EncodedLevel:
-    """Node level ``li + 3`` in its stored order ``order`` (int64 (n,) input items), its
-    children numbered by ``child_index`` (int64 (n_child,): word offset or leaf index, -1 if
-    dropped). Per pointer it holds a few bytes besides its value (the level's pointers are the
-    largest arrays of an encoding): its node int32, its octant uint8, and its index and
-    transform, or in the tabled configs its distinct pointer int32."""
-    rows = p.child_item[li][order]
+def _header_words(config: str) -> int:
+    """Words of a node's header: 2-bit codes in one word, SVDAG32's 32-bit child mask in two."""
+    return 2 if config == "svdag32" else 1
+
+
+def _ranks(order: np.ndarray, n: int) -> np.ndarray:
+    """Position of each of a level's ``n`` items in its stored ``order``, int32 (n,), -1 if dropped."""
+    rank = np.full(n, -1, np.int32)
+    rank[order] = np.arange(order.shape[0], dtype=np.int32)
+    return rank
+
+
+class _LevelPointers(NamedTuple):
+    """The child pointers of one node level in its stored order, node-major and slot-ascending:
+    what every config of the level shares (k pointers of n nodes).
+
+    first int64 (n + 1,): each node's first pointer, then k; child int32 (k,): the child's rank
+    in its level's stored order (the leaf index below level 3); tid uint16 (k,): transform ids;
+    off int64 (k, 3): offsets, None without translations; slot uint8 (k,): octants, None where
+    the headers' bits are not written (sizes)."""
+
+    first: np.ndarray
+    child: np.ndarray | None
+    tid: np.ndarray | None
+    off: np.ndarray | None
+    slot: np.ndarray | None
+
+
+def _stored_pointers(p: Pointers, li: int, order: np.ndarray, child_rank: np.ndarray, slots: bool = False):
+    """:class:`_LevelPointers` of node level ``li + 3`` in its stored ``order`` (int64 (n,) input
+    items), children ranked by ``child_rank`` (:func:`_ranks` of the child level); octants if ``slots``."""
+    # np.take and np.compress: the same gathers as fancy and boolean indexing, several times faster
+    rows = np.take(p.child_item[li], order, axis=0)
     present = rows != EMPTY
-    slot_node = np.repeat(np.arange(rows.shape[0], dtype=np.int32), present.sum(axis=1))
-    slot = (np.flatnonzero(present) & 7).astype(np.uint8)  # node-major, slot-ascending
-    index = child_index[rows[present]]
+    first = np.zeros(order.shape[0] + 1, np.int64)
+    np.cumsum(_row_counts(present), out=first[1:])
+    present = present.ravel()
+    child = np.take(child_rank, np.compress(present, rows.ravel()))
     del rows
-    tid = p.child_tid[li][order][present]
-    off = p.translation[li][order][present] if p.translation is not None else None
-    del present
-    lt = p.child_translation_level(li)
-    lengths = np.zeros(0, np.int64)
-    table = np.zeros(0, np.uint64)
+    slot = (np.flatnonzero(present) & 7).astype(np.uint8) if slots else None
+    tid = np.compress(present, np.take(p.child_tid[li], order, axis=0).ravel())
+    off = None
+    if p.translation is not None:
+        off = np.compress(present, np.take(p.translation[li], order, axis=0).reshape(-1, 3), axis=0)
+    return _LevelPointers(first, child, tid, off, slot)
+
+
+def _row_counts(present: np.ndarray) -> np.ndarray:
+    """True entries of each row of bool (n, 8), int64 (n,): the row's 8 bytes as one uint64, whose
+    byte sum (at most 8, so without carries) the multiplication gathers in its top byte, 20 times
+    faster than ``present.sum(axis=1)``."""
+    word = np.ascontiguousarray(present).view(np.uint64).reshape(-1)
+    return (word * np.uint64(0x0101010101010101) >> np.uint64(56)).astype(np.int64)
+
+
+class _Distinct(NamedTuple):
+    """A level's distinct pointers: uniq int64 (u,) their keys ascending, child rank << _KEY_BITS |
+    :func:`_transform_key`; refs int64 (u,) their counts; inverse int32 (k,) each pointer's.
+
+    Two pointers are the same iff they have the same key, and keys ascend as the children's word
+    offsets do (which grow with their ranks), as the tie break of the table's visit needs
+    (:func:`_tabled`): so the distinct pointers are the same for every config."""
+
+    uniq: np.ndarray
+    refs: np.ndarray
+    inverse: np.ndarray
+
+
+def _distinct_pointers(lp: _LevelPointers) -> _Distinct:
+    """The distinct pointers of a level by (child, transform, offset), counted over slots (§5.2)."""
+    tkey = _transform_key(lp.tid, lp.off)
+    k = tkey.shape[0]
+    span = int(tkey.max()) + 1 if k else 1
+    key = lp.child.astype(np.int64) * span + tkey  # ascending as (child, transform key), below `pairs`
+    del tkey
+    pairs = (int(lp.child.max()) + 1 if k else 0) * span
+    ids, inverse, refs = _distinct_keys(key, pairs)
+    return _Distinct(((ids // span) << _KEY_BITS) | (ids % span), refs, inverse)
+
+
+class _Stored(NamedTuple):
+    """A level's pointers as one config stores them: ``words(a, b)`` and ``values(a, b)`` of
+    pointers a..b-1 (int (b - a,) each), the level's table uint64 (E,) and Huffman code lengths
+    int64 (K,) (both empty where the config has none)."""
+
+    words: Callable[[int, int], np.ndarray]
+    values: Callable[[int, int], np.ndarray]
+    table: np.ndarray
+    code_lengths: np.ndarray
+
+
+def _stored_values(p: Pointers, li: int, lp: _LevelPointers, dist: _Distinct | None, child_offsets, config: str):
+    """:class:`_Stored` of node level ``li + 3`` in ``config``: the one place that turns a level's
+    pointers into stored values and widths, for the encoder and the sizes alike.
+
+    ``child_offsets``: int64 (n_child,) word offsets of the child level's nodes in stored order
+    (None for leaves: the index is the leaf's rank); ``dist``: the distinct pointers (tabled
+    configs), else ``lp`` holds the pointers."""
     fmt = p.format.with_config(config)
-    if config == "svdag32" and li > 0:  # Kämpe et al.: offsets count uint32s
-        index //= 2
-    if config in ("tables", "tables+huffman"):
-        # distinct pointers of the level by (index, transform, offset), counted over slots
-        key = (index << _KEY_BITS) | _transform_key(tid, off)
-        del index, tid  # the key holds them: the level's largest temporaries go before the sort
-        uniq, distinct, refs = _distinct_keys(key)
-        del key
-        u_value, u_words, table, lengths = _tabled(uniq, refs, off is not None, fmt, lt, fmt.alphabet(p.group.order))
-        del uniq, refs
+    lt = p.child_translation_level(li)
+    if config in TABLED:
+        u_value, u_words, table, lengths = _tabled(
+            dist, child_offsets, p.translation is not None, fmt, lt, fmt.alphabet(p.group.order)
+        )
+        inverse = dist.inverse
+        return _Stored(
+            lambda a, b: np.take(u_words, inverse[a:b]), lambda a, b: np.take(u_value, inverse[a:b]), table, lengths
+        )
+    halve = config == "svdag32" and li > 0  # Kämpe et al.: offsets count uint32s
 
-        def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-            return u_value[distinct[a:b]], u_words[distinct[a:b]].astype(np.int64)
-    else:
+    def values(a: int, b: int) -> np.ndarray:
+        index = lp.child[a:b] if child_offsets is None else np.take(child_offsets, lp.child[a:b])
+        if halve:
+            index = index // 2
+        return fmt.pack(index, lp.tid[a:b], None if lp.off is None else lp.off[a:b], lt)
 
-        def values(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-            value = fmt.pack(index[a:b], tid[a:b], None if off is None else off[a:b], lt)
-            return value, fmt.stored_words(value)
-
-    words, offsets = _emit(order.shape[0], slot_node, slot, values, li, svdag32=config == "svdag32")
-    return EncodedLevel(words, offsets, table, lengths)
+    return _Stored(lambda a, b: fmt.stored_words(values(a, b)), values, np.zeros(0, np.uint64), np.zeros(0, np.int64))
 
 
-def _tabled(uniq, refs, has_offsets: bool, fmt: PointerFormat, lt: int, alphabet: int):
+def _encode_level(p: Pointers, li: int, order: np.ndarray, child_rank, child_offsets, config: str) -> EncodedLevel:
+    """Node level ``li + 3`` in its stored order ``order`` (int64 (n,) input items), its children
+    ranked by ``child_rank`` (int32 (n_child,), -1 if dropped) at word offsets ``child_offsets``
+    (int64, None for leaves). Per pointer it holds a few bytes besides its value (the level's
+    pointers are the largest arrays of an encoding): its octant uint8, words uint8, and its
+    child int32 and transform, or in the tabled configs its distinct pointer int32."""
+    lp = _stored_pointers(p, li, order, child_rank, slots=True)
+    dist = None
+    if config in TABLED:
+        dist = _distinct_pointers(lp)
+        lp = lp._replace(child=None, tid=None, off=None)  # the distinct pointers hold them
+    stored = _stored_values(p, li, lp, dist, child_offsets, config)
+    words, offsets = _emit(lp.first, lp.slot, stored, li, _header_words(config))
+    return EncodedLevel(words, offsets, stored.table, stored.code_lengths)
+
+
+def _tabled(dist: _Distinct, child_offsets, has_offsets: bool, fmt: PointerFormat, lt: int, alphabet: int):
     """Pointer values of one level in ``tables`` or ``tables+huffman`` (§5.1, §5.2).
 
-    uniq: int64 (u,) the level's distinct pointers, each index << _KEY_BITS |
-    :func:`_transform_key` (its offsets if ``has_offsets``); refs: int64 (u,) their counts.
+    dist: the level's distinct pointers (:func:`_distinct_pointers`; their offsets in the key if
+    ``has_offsets``); child_offsets: the children's word offsets by rank (None: leaves).
     Returns the value int64 and words uint8 of each distinct pointer, the table uint64 (E,),
     Huffman code lengths int64 (K,), K = ``alphabet`` (every pointer type of the group)."""
+    uniq, refs = dist.uniq, dist.refs
     u_index, u_tid, u_off = uniq >> _KEY_BITS, uniq & 0xFFFF, None
+    if child_offsets is not None:
+        u_index = np.take(child_offsets, u_index)
     if has_offsets:
         u_off = ((uniq[:, None] >> (16 + 5 * np.arange(3))) & 31) - 16
     huffman = None
@@ -370,55 +528,106 @@ def _tabled(uniq, refs, has_offsets: bool, fmt: PointerFormat, lt: int, alphabet
     return inline, inline_words.astype(np.uint8), e[in_table].astype(np.uint64), lengths
 
 
-def _distinct_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _distinct_keys(key: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """np.unique(key, return_inverse=True, return_counts=True) with an int32 inverse, in less
-    memory (``key`` is consumed: sorted in place)."""
-    perm = np.argsort(key)
-    key[:] = key[perm]
-    start = np.empty(key.shape[0], bool)
+    memory and time (``key``: int64 (k,) in [0, bound), consumed).
+
+    Keys that take at most k values (pointers to leaves, and to the nodes of a level without
+    offsets, which most pointers share) are counted in a table of every value (O(k + bound));
+    the others sorted, the position packed into the key's low bits where both fit 63 bits (a
+    sort, twice as fast as an argsort)."""
+    k = key.shape[0]
+    if bound <= k:
+        counts = np.bincount(key, minlength=bound)
+        uniq = np.flatnonzero(counts)
+        refs = counts[uniq]
+        del counts
+        number = np.zeros(bound, np.int32)
+        number[uniq] = np.arange(uniq.shape[0], dtype=np.int32)
+        return uniq, np.take(number, key), refs
+    shift = max(k - 1, 0).bit_length()
+    if max(bound - 1, 0).bit_length() + shift <= 63:
+        key <<= shift
+        key |= np.arange(k, dtype=np.int64)
+        key.sort()
+        perm = key & ((1 << shift) - 1)
+        key >>= shift
+    else:
+        perm = np.argsort(key)
+        key[:] = key[perm]
+    start = np.empty(k, bool)
     start[:1] = True
     np.not_equal(key[1:], key[:-1], out=start[1:])
     uniq = key[start]
-    refs = np.diff(np.append(np.flatnonzero(start), key.shape[0]))
-    inverse = np.empty(key.shape[0], np.int32)
+    refs = np.diff(np.append(np.flatnonzero(start), k))
+    inverse = np.empty(k, np.int32)
     inverse[perm] = np.cumsum(start, dtype=np.int32) - 1
     return uniq, inverse, refs
 
 
-def _emit(n_nodes: int, slot_node, slot, values, li: int, svdag32: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Lay out headers and pointer words of one level: (uint16 words, node offsets).
+def _blocks(first: np.ndarray) -> list[tuple[int, int]]:
+    """The level's nodes in runs [n0, n1) of about EMIT_POINTERS pointers, covering all n nodes:
+    the units in which pointers are valued and laid out, so that no per-pointer value array of
+    the whole level is made. first: int64 (n + 1,) (:class:`_LevelPointers`)."""
+    n, k = first.shape[0] - 1, int(first[-1])
+    holding = np.searchsorted(first, np.arange(0, k, EMIT_POINTERS), side="right") - 1  # every E-th pointer's node
+    bounds = np.unique(np.r_[0, holding, n]).tolist() if n else []
+    return list(zip(bounds[:-1], bounds[1:], strict=True))
 
-    slot_node int32, slot uint8 (k,): node and octant of each pointer, node-major and
-    slot-ascending; ``values(a, b)``: value and words int64 of pointers a..b-1. SVDAG32 headers
-    are a 32-bit child mask (two words) instead of the 2-bit codes. Done in blocks of whole
-    nodes, about EMIT_POINTERS pointers each, in two passes (the words of each node, then the
-    words themselves), so that no per-pointer value array of the whole level is made."""
-    head = 2 if svdag32 else 1
-    k = slot_node.shape[0]
-    starts = np.unique(np.searchsorted(slot_node, slot_node[::EMIT_POINTERS]))  # a node's first pointer
-    blocks = list(zip(starts.tolist(), (np.r_[starts[1:], k] if k else starts).tolist(), strict=True))
-    node_words = np.full(n_nodes, head, np.int64)
-    for a, b in blocks:
-        first = int(slot_node[a])
-        nw = values(a, b)[1]
-        if nw.max() > MAX_WORDS:
-            raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
-        per_node = np.bincount(slot_node[a:b] - first, weights=nw).astype(np.int64)
-        node_words[first : first + per_node.shape[0]] += per_node
-    offsets = (np.cumsum(node_words) - node_words).astype(np.int64)
-    words = np.zeros(int(node_words.sum()), np.uint16)
-    del node_words
-    for a, b in blocks:
-        node, octant = slot_node[a:b], slot[a:b].astype(np.int64)
-        val, nw = values(a, b)
-        first = int(node[0])
-        local = node - first
-        header = np.bincount(local, weights=(1 << octant) if svdag32 else nw << (2 * octant))
+
+def _pointer_words(stored: _Stored, first: np.ndarray, blocks, li: int) -> np.ndarray:
+    """Words of each pointer of a level, uint8 (k,), refused beyond 48 bits (MAX_WORDS)."""
+    words = np.empty(int(first[-1]), np.uint8)
+    for n0, n1 in blocks:
+        a, b = int(first[n0]), int(first[n1])
+        if b > a:
+            nw = stored.words(a, b)
+            if nw.max() > MAX_WORDS:
+                raise TsvdagInputError(f"level {li + 3}: a pointer needs more than 48 bits; use --encoding tables")
+            words[a:b] = nw
+    return words
+
+
+def _layout(first: np.ndarray, pointer_words: np.ndarray, head: int, blocks) -> tuple[np.ndarray, int]:
+    """Word offset of each node of a level (a node = ``head`` header words, then its pointers'
+    words), int64 (n,), and the level's words. Prefix sums by block, to keep the temporaries small."""
+    n = first.shape[0] - 1
+    offsets = np.empty(n, np.int64)
+    done = 0  # pointer words of the blocks before
+    for n0, n1 in blocks:
+        a, b = int(first[n0]), int(first[n1])
+        before = np.zeros(b - a + 1, np.int64)
+        np.cumsum(pointer_words[a:b], dtype=np.int64, out=before[1:])
+        offsets[n0:n1] = before[first[n0:n1] - a] + done + head * np.arange(n0, n1, dtype=np.int64)
+        done += int(before[-1])
+    return offsets, done + head * n
+
+
+def _emit(first: np.ndarray, slot: np.ndarray, stored: _Stored, li: int, head: int = 1) -> tuple[np.ndarray, ...]:
+    """Lay out headers and pointer words of one level: (uint16 words, node offsets int64 (n,)).
+
+    first int64 (n + 1,), slot uint8 (k,): each node's first pointer and each pointer's octant,
+    node-major and slot-ascending; ``stored``: the pointers' values and words. A header of two
+    words (``head`` 2, SVDAG32) is a 32-bit child mask instead of the 2-bit codes. Done in
+    blocks of whole nodes (:func:`_blocks`) in two passes (the words of each pointer, laid out
+    by :func:`_layout` as the sizes are; then the words themselves)."""
+    blocks = _blocks(first)
+    pointer_words = _pointer_words(stored, first, blocks, li)
+    offsets, total = _layout(first, pointer_words, head, blocks)
+    words = np.zeros(total, np.uint16)
+    for n0, n1 in blocks:
+        a, b = int(first[n0]), int(first[n1])
+        nw = pointer_words[a:b].astype(np.int64)
+        octant = slot[a:b].astype(np.int64)
+        local = np.repeat(np.arange(n1 - n0), np.diff(first[n0 : n1 + 1]))
+        weights = (1 << octant) if head == 2 else nw << (2 * octant)
+        header = np.bincount(local, weights=weights, minlength=n1 - n0)
         # a child mask fits the first of the two words; nodes without pointers keep header 0
-        words[offsets[first : first + header.shape[0]]] = header.astype(np.uint16)
-        # word position of each pointer: after its node's header and the node's earlier pointers
-        before = np.cumsum(nw) - nw
-        start = offsets[node] + head + before - before[np.searchsorted(local, local)]
+        words[offsets[n0:n1]] = header.astype(np.uint16)
+        # word position of each pointer: after the headers of its node and the nodes before it
+        # and the words of the level's earlier pointers (offsets[n0] holds those before the block)
+        start = offsets[n0] + head * (local + 1) + (np.cumsum(nw) - nw)
+        val = stored.values(a, b)
         for w in range(3):
             m = nw > w
             words[start[m] + w] = ((val[m] >> (16 * w)) & 0xFFFF).astype(np.uint16)

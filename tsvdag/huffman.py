@@ -125,8 +125,13 @@ def _count_selected_leaves(levels: list[tuple[np.ndarray, np.ndarray]], num_symb
 
 
 def _kraft_numerator(lengths: np.ndarray, bits: int) -> int:
-    """``2^bits · sum(2^-len)`` over the non-zero lengths, exactly (a Python int); lengths <= bits."""
-    return sum(1 << (bits - int(n)) for n in lengths if n > 0)
+    """``2^bits · sum(2^-len)`` over the non-zero lengths, exactly (a Python int); lengths <= bits.
+
+    Summed per length (at most 64 terms), not per symbol: 8! symbols at every level of an
+    encoding of the group of all octant permutations."""
+    n = np.asarray(lengths, np.int64)
+    per_length = np.bincount(n[n > 0], minlength=bits + 1)
+    return sum(int(c) << (bits - b) for b, c in enumerate(per_length.tolist()) if b > 0 and c)
 
 
 def code_lengths(freqs: IntArray, limit: int = 16) -> np.ndarray:
@@ -188,11 +193,13 @@ def canonical_codes(lengths: IntArray) -> np.ndarray:
     if _kraft_numerator(n, m) > 1 << m:
         raise ValueError(f"lengths violate Kraft's inequality: {n.tolist()}")
     order = np.lexsort((np.arange(n.shape[0]), n))  # by (length, symbol id)
-    acc = 0
-    for s in order[n[order] > 0]:
-        step = 1 << (m - int(n[s]))
-        codes[s] = acc >> (m - int(n[s]))
-        acc += step
+    coded = order[n[order] > 0]
+    # the accumulator before each symbol: the sum of the earlier steps 2^(M - len), at most 2^M
+    # (Kraft, checked above), so exact in uint64 for M <= 63
+    shift = (m - n[coded]).astype(_U64)
+    step = _U64(1) << shift
+    acc = np.cumsum(step, dtype=_U64) - step
+    codes[coded] = acc >> shift
     return reverse_bits(codes, n)
 
 

@@ -77,8 +77,17 @@ def transform_bits(order: int) -> int:
 
 
 def words_of(v: np.ndarray, minimum: int = 1) -> np.ndarray:
-    """16-bit words that hold each value, int64 (...), at least ``minimum``."""
-    return np.maximum(minimum, (bit_width(v) + 15) // 16)
+    """16-bit words that hold each value, int64 (...), at least ``minimum``: ⌈bit_width(v) / 16⌉.
+
+    Counted as the word boundaries the value reaches (v >= 1, 2^16, 2^32, 2^48), the same number
+    as from :func:`bit_width` for every int64 (0 for v <= 0) in a few byte-wide passes instead
+    of 24 wide ones: it is the width rule of every pointer of an encoding (§5), on the hot path
+    of the sizes."""
+    v = np.asarray(v, np.int64)
+    words = np.zeros(v.shape, np.uint8)
+    for boundary in (1, 1 << 16, 1 << 32, 1 << 48):
+        words += v >= boundary
+    return np.maximum(words, minimum).astype(np.int64)
 
 
 @dataclass(frozen=True)

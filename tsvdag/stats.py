@@ -16,7 +16,7 @@ import numpy as np
 
 from tsvdag.bricks import Bricks, root_level
 from tsvdag.dag import SVDAG, build_svdag, require_3d
-from tsvdag.encoding import encode_each
+from tsvdag.encoding import encoded_sizes_of
 from tsvdag.errors import TsvdagInputError
 from tsvdag.methods import GROUP_METHODS
 from tsvdag.transform_dag import TransformDAG
@@ -131,7 +131,9 @@ def size_configs(structure) -> list[str]:
 def encoded_sizes(structure, progress: bool = False, known: dict[str, int] | None = None) -> dict:
     """Bytes of ``structure`` under every encoding of :func:`size_configs`, keyed
     ``tdag16_base`` ... ``ssvdag``. ``known``: sizes already computed, by encoding name
-    (``{"tables+huffman": 279390}``), reused instead of encoding again; ``progress``: a bar on stderr."""
+    (``{"tables+huffman": 279390}``), reused instead of computing them again; ``progress``: a bar on
+    stderr. The sizes are those of :func:`tsvdag.encoding.encode`, counted without laying out the
+    words (:func:`tsvdag.encoding.encoded_sizes_of`)."""
     configs = size_configs(structure)
     return {_size_key(c): size for c, size in _sizes(structure, configs, progress, known or {}).items()}
 
@@ -145,9 +147,8 @@ def _sizes(structure, configs: list[str], progress: bool, known: dict[str, int])
     """Encoded bytes of ``structure`` per encoding in ``configs``, ``known`` ones reused."""
     sizes = dict(known)
     missing = [c for c in configs if c not in known]
-    for config, enc in encode_each(structure, missing, progress) if missing else ():
-        sizes[config] = enc.size_bytes
-        del enc  # one encoding alive at a time
+    if missing:
+        sizes.update(encoded_sizes_of(structure, missing, progress))
     return {c: sizes[c] for c in configs}
 
 
