@@ -76,6 +76,28 @@ def test_conservative_voxelization_and_threads(tmp_path):
     assert tiled["levels"] == whole["levels"] and tiled["size_bytes"] == whole["size_bytes"]
 
 
+def test_local_is_threads_and_processes_is_a_loopback_local_cluster(tmp_path):
+    """The default scheduler runs tiles on this process's threads (no cluster, nothing listens);
+    ``processes`` starts a LocalCluster whose dashboard listens on 127.0.0.1 only; same result."""
+    from tsvdag.engine import Engine
+
+    threaded = Engine("local", 2, 4)
+    assert threaded.kind == "threads" and threaded.client is None and threaded.dashboard is None
+    args = [SCENE, "--resolution", "64", "--tile-resolution", "16", "--method", "SA"]
+    local = _stats(tmp_path, "local", *args)
+    cluster = Engine("processes", 2, 4)
+    try:
+        assert cluster.dashboard.startswith("http://127.0.0.1:")
+        import psutil  # distributed's own dependency
+
+        listening = [c.laddr.ip for c in psutil.Process().net_connections("tcp") if c.status == psutil.CONN_LISTEN]
+        assert listening and set(listening) == {"127.0.0.1"}  # the scheduler and its dashboard run here
+    finally:
+        cluster.close()
+    procs = _stats(tmp_path, "procs", *args, "--scheduler", "processes", "--workers", "2")
+    assert procs["levels"] == local["levels"] and procs["size_bytes"] == local["size_bytes"]
+
+
 def test_resume_reuses_finished_tiles(tmp_path):
     wd = tmp_path / "work"
     args = [

@@ -1,10 +1,17 @@
 """The Dask engine of the long stages: the tiled build's tiles (:mod:`tsvdag.pipeline`) and the
 translation search's tasks (:mod:`tsvdag.translation_search`).
 
-Schedulers: ``local`` (a ``dask.distributed.LocalCluster``, one single-threaded worker process
-per core, memory limits from the machine), ``threads``, ``synchronous`` (one thread, for
-debugging) or the address of a running scheduler (``tcp://HOST:PORT``, started with
-``dask scheduler`` / ``dask worker``).
+Schedulers: ``local`` (the default: this process's threads, one per core, through dask's
+threaded scheduler; the same as ``threads``), ``processes`` (a ``dask.distributed.LocalCluster``,
+one single-threaded worker process per core, memory limits from the machine, a dashboard on
+127.0.0.1), ``synchronous`` (one thread, for debugging) or the address of a running scheduler
+(``tcp://HOST:PORT``, started with ``dask scheduler`` / ``dask worker``).
+
+Why threads by default: the long tasks' kernels release the GIL (numpy, and the compiled kernels
+of :mod:`tsvdag.kernels` and :mod:`search.window_hash`), so threads use every core, and a task's
+inputs and results stay where they are instead of being pickled between processes; measured on
+bunny 8192³ (2 cores, 2026-12-22): tiles 6.4 s and 794 MiB in all on threads against 15.6 s and
+885 MiB on a LocalCluster of two processes, which also takes 1.5 s to start.
 """
 
 from __future__ import annotations
@@ -34,19 +41,21 @@ class Engine:
         self.dashboard = None
         self.workers = workers or (os.cpu_count() or 1)
         self.pids = [os.getpid()]
+        if scheduler == "local":
+            scheduler = "threads"
         if tasks <= 1 or scheduler in ("synchronous", "threads"):
             self.kind = "synchronous" if tasks <= 1 else scheduler
             return
         from distributed import Client, LocalCluster  # dask.distributed starts in ~1 s; one-tile jobs skip it
 
-        if scheduler == "local":
+        if scheduler == "processes":
             memory = machine_memory() / self.workers
             self.cluster = LocalCluster(
                 n_workers=self.workers,
                 threads_per_worker=1,
                 processes=True,
                 memory_limit=int(memory * 0.9),
-                dashboard_address=":0",
+                dashboard_address="127.0.0.1:0",  # loopback only: nothing listens beyond this machine
                 silence_logs=50,
             )
             self.client = Client(self.cluster)
@@ -57,7 +66,8 @@ class Engine:
             self.client = Client(scheduler, timeout=30)
         else:
             raise TsvdagInputError(
-                f"unknown scheduler {scheduler!r}: use local, threads, synchronous or a tcp://HOST:PORT address"
+                f"unknown scheduler {scheduler!r}: "
+                "use local, threads, processes, synchronous or a tcp://HOST:PORT address"
             )
         self.kind = scheduler
         self.dashboard = self.client.dashboard_link

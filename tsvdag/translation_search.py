@@ -56,7 +56,7 @@ class Runner:
     """The task runner of the translation levels: ``run(fn, calls)`` in call order."""
 
     def __init__(self, options: SearchOptions):
-        scheduler = "threads" if options.scheduler == "local" else options.scheduler
+        scheduler = "threads" if options.scheduler in ("local", "processes") else options.scheduler
         self.remote = scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://"))
         if self.remote and options.work_dir is None:
             raise TsvdagInputError(

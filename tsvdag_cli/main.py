@@ -96,9 +96,10 @@ def _add_tile_args(p: argparse.ArgumentParser) -> None:
     t.add_argument(
         "--scheduler",
         default="local",
-        help="local (default: a Dask cluster of one worker per core), threads, synchronous, or tcp://HOST:PORT",
+        help="local (default: this process's threads, one per core; the same as threads), processes (a Dask "
+        "LocalCluster of one worker process per core), synchronous, or tcp://HOST:PORT",
     )
-    t.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    t.add_argument("--workers", type=int, help="threads or worker processes (default: one per core)")
     t.add_argument(
         "--memory-limit",
         help="SA+T: memory for a translation level's search, e.g. 4GiB (default: half of the machine's); "
