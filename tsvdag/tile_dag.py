@@ -67,6 +67,8 @@ def tile_of_bricks(bricks: Bricks, size: int) -> np.ndarray:
 
 def on_tile_grid(bricks: Bricks, size: int) -> Bricks:
     """The bricks of one tile, keys taken from the whole grid to the tile's own size³ grid."""
+    if size == bricks.resolution:  # the tile is the grid: its keys already are
+        return bricks
     return Bricks(size, bricks.keys & np.uint64((1 << (3 * (root_level(size) - 2))) - 1), bricks.masks)
 
 

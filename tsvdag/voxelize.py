@@ -279,7 +279,7 @@ def merge_entries(keys, masks, major, minor, timed: bool = True) -> tuple:
     out += [np.empty(n, np.uint64), np.empty(n, np.uint64)] if timed else [none, none]
     times = (np.ascontiguousarray(major), np.ascontiguousarray(minor)) if timed else (none, none)
     m = kernel("merge_bricks")(key_order(keys), np.ascontiguousarray(keys), np.ascontiguousarray(masks), *times, *out)
-    return tuple(a[:m] if a.shape[0] else a for a in out)
+    return tuple(a[:m].copy() if a.shape[0] else a for a in out)  # copies: free the n-size buffers
 
 
 def first_touch(tile: int, face: np.ndarray, vox: np.ndarray) -> np.ndarray:
@@ -313,10 +313,19 @@ def _reduce_bricks(keys: np.ndarray, bits: np.ndarray, times: np.ndarray | None)
 
 
 def _assemble(resolution: int, parts: list[tuple], tile_size: int, with_times: bool = False):
-    """One sorted Bricks (and its first-touch times if ``with_times``) of the pieces' bricks."""
-    keys = np.concatenate([p[0] for p in parts])
-    masks = np.concatenate([p[1] for p in parts])
-    times = np.concatenate([p[2] for p in parts]) if with_times else None
+    """One sorted Bricks (and its first-touch times if ``with_times``) of the pieces' bricks.
+    Consumes ``parts``: each piece is released once copied, so that the copy and the pieces
+    together take little more than one copy of the bricks."""
+    total = sum(p[0].shape[0] for p in parts)
+    keys, masks = np.empty(total, np.uint64), np.empty(total, np.uint64)
+    times = np.empty((total, 2), np.uint64) if with_times else None
+    at = 0
+    for i, (k, m, t) in enumerate(parts):
+        keys[at : at + k.shape[0]], masks[at : at + k.shape[0]] = k, m
+        if with_times:
+            times[at : at + k.shape[0]] = t
+        at += k.shape[0]
+        parts[i] = None
     if not (tile_size >= 4 or len(parts) == 1):  # tiles of whole bricks in Morton order are sorted already
         keys, masks, times = _reduce_bricks(keys, masks, times)
     bricks = Bricks(resolution, keys, masks)
