@@ -17,7 +17,6 @@ from tsvdag.dag import SVDAG, build_svdag, expand, require_3d
 from tsvdag.decoding import decode_encoded
 from tsvdag.encoding import Encoded
 from tsvdag.errors import TsvdagInputError
-from tsvdag.ssvdag import build_ssvdag
 from tsvdag.transform_dag import TransformDAG, build_transform_dag, expand_transform_dag
 
 if TYPE_CHECKING:
@@ -77,6 +76,8 @@ def build_dag(
     if method == "svdag":
         return svdag if isinstance(source, Bricks) else build_svdag(expand(source), progress)
     if method.startswith("ssvdag"):
+        from tsvdag.ssvdag import build_ssvdag
+
         return build_ssvdag(svdag, extended=method == "ssvdag", progress=progress)
     return build_transform_dag(svdag, named_group(GROUP_METHODS[method]), progress)
 

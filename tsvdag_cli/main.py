@@ -19,18 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from groups import named_group, subgroups
 from render.devices import configure_cpu
 from tsvdag import compile_cache
-from tsvdag.dag import build_svdag, expand
-from tsvdag.decoding import decode_encoded
-from tsvdag.encoding import encode_each
+from tsvdag.dag import expand
 from tsvdag.errors import TsvdagInputError
-from tsvdag.fileformat import read_tsvdag, write_tsvdag
 from tsvdag.inputs import load_input
 from tsvdag.methods import METHODS, build_dag, decode, make_group
 from tsvdag.pipeline import build_svdag_tiled
-from tsvdag.pointer_format import transform_bits
 from tsvdag.scenes import DEFAULT_SCENE
 from tsvdag.stats import (
     VoxelCounts,
@@ -41,7 +36,6 @@ from tsvdag.stats import (
     size_configs,
     structure_stats,
 )
-from tsvdag.svo_io import write_svo
 from tsvdag_cli import render_command
 
 ENCODINGS = ("base", "tables", "tables+huffman", "svdag32", "ssvdag")
@@ -281,6 +275,8 @@ def _build(args, check: bool) -> tuple[dict, bool]:
     if getattr(args, "out", None):
         if structure is not svdag:
             raise TsvdagInputError("--out writes .svo files, which hold plain SVDAGs: use --method svdag")
+        from tsvdag.svo_io import write_svo
+
         write_svo(svdag, args.out)
     return stats, ok
 
@@ -293,6 +289,9 @@ def _emit(stats: dict, args) -> None:
 
 
 def _voxelize(args) -> None:
+    from tsvdag.dag import build_svdag
+    from tsvdag.svo_io import write_svo
+
     out = Path(args.out)
     if out.suffix.lower() not in (".npy", ".svo"):
         raise TsvdagInputError(f"{out}: output must end in .npy or .svo")
@@ -306,6 +305,10 @@ def _voxelize(args) -> None:
 
 
 def _encode(args) -> None:
+    from tsvdag.decoding import decode_encoded
+    from tsvdag.encoding import encode_each
+    from tsvdag.fileformat import write_tsvdag
+
     if args.encoding == "svdag32" and args.method != "svdag":
         raise TsvdagInputError("--encoding svdag32 stores plain SVDAGs: use --method svdag")
     progress = not args.quiet
@@ -369,6 +372,8 @@ def _encode_line(args, stats: dict) -> str:
 
 
 def _info(args) -> None:
+    from tsvdag.fileformat import read_tsvdag
+
     enc, meta = read_tsvdag(args.file)
     if args.quiet:  # the file read and checked: that is the answer
         return
@@ -410,6 +415,9 @@ def _info(args) -> None:
 
 
 def _subgroups(args) -> None:
+    from groups import named_group, subgroups
+    from tsvdag.pointer_format import transform_bits
+
     group = named_group(args.group)
     found = subgroups(group, up_to_conjugacy=args.classes)
     rows = [
@@ -437,6 +445,9 @@ def _subgroups(args) -> None:
 
 
 def _decode(args) -> None:
+    from tsvdag.decoding import decode_encoded
+    from tsvdag.fileformat import read_tsvdag
+
     if not str(args.out).endswith(".npy"):
         raise TsvdagInputError(f"{args.out}: output must end in .npy")
     voxels = decode_encoded(read_tsvdag(args.file)[0], progress=not args.quiet).to_voxels()
@@ -448,6 +459,8 @@ def _decode(args) -> None:
 def _query(args) -> int:
     """``tsvdag query``: 1 or 0. The file and the coordinates are checked before JAX is
     imported (seconds), so bad input fails at once."""
+    from tsvdag.fileformat import read_tsvdag
+
     enc, _ = read_tsvdag(args.file)
     xyz = (args.x, args.y, args.z)
     if min(xyz) < 0 or max(xyz) >= enc.resolution:
