@@ -4,6 +4,10 @@ Any format trimesh reads (ply, obj, stl, off, glb/gltf, ...) is accepted. Vertic
 stored (``process=False``), because the authors' voxelizer computes the scene bounds over every
 vertex it loads (DESIGN §6).
 
+Common .ply, .obj and .stl files are read by :mod:`tsvdag.mesh_readers` (numpy only, tens of
+milliseconds), which returns exactly trimesh's arrays; any other file, and any of those it does
+not reproduce exactly, is read by trimesh (its import alone takes ~0.4 s).
+
 glTF scenes (.glb/.gltf) are flattened exactly as the authors' loader does (``voxcom::loadMeshes``
 in ``tools/lib/src/core/mesh.cpp``: assimp with only ``aiProcess_Triangulate``, then its own walk
 of the node tree in glm single precision), so that multi-node scenes voxelize bit for bit like
@@ -35,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from tsvdag.errors import TsvdagInputError
+from tsvdag.mesh_readers import read_mesh
 
 _F = np.float32
 _GLB_MAGIC = b"glTF"
@@ -47,17 +52,20 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
     Returns:
         vertices: float32 (V, 3), as stored in the file (after scene transforms).
-        faces: int64 (F, 3) vertex indices; polygons are triangulated by trimesh.
+        faces: int64 (F, 3) vertex indices; polygons are triangulated as trimesh does.
     Raises TsvdagInputError for a missing, unreadable, unknown-format or empty file.
     """
-    import trimesh  # ~0.3 s to import; only mesh inputs need it (.svo/.npy and the scenes do not)
-
     path = Path(path)
     if not path.is_file():
         raise TsvdagInputError(f"{path}: no such file")
     if path.suffix.lower() in (".glb", ".gltf"):
         vertices, faces = _load_gltf(path)
         return check_mesh(vertices, faces, str(path))
+    fast = read_mesh(path)  # None: not a file the numpy readers reproduce exactly
+    if fast is not None:
+        return check_mesh(*fast, str(path))
+    import trimesh  # ~0.4 s to import (with scipy); only the other mesh inputs need it
+
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as e:  # trimesh raises many types for unreadable files
