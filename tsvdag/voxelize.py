@@ -40,7 +40,7 @@ from tsvdag.triangle_table import triangle_table
 
 _F = np.float32
 CHUNK_COLUMNS = 1 << 20  # bounding boxes' columns per chunk when finding the triangles near boxes
-CHUNK_VOXELS = 1 << 18  # brick entries emitted per kernel call (32 B each, and as much scratch)
+CHUNK_VOXELS = 1 << 17  # brick entries emitted per kernel call (32 B each, and as much scratch)
 
 
 def fit_to_grid(vertices: np.ndarray, resolution: int) -> np.ndarray:
