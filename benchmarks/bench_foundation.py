@@ -1,7 +1,7 @@
 """Benchmark: mesh -> voxels -> SVDAG on the shared meshes (issue: the installable foundation).
 
 Each run is a fresh subprocess so that its peak RSS is its own. Prints a table and writes JSON
-with every run and the medians, next to the authors' times from the reference README.
+with every run and the medians (beside the authors' tools, in one run: bench_vs_authors.py).
 
     python benchmarks/bench_foundation.py --scene bunny --resolutions 2048 4096 --repeats 3
 """
@@ -25,14 +25,6 @@ FILES = {
     "dragon": "stanford_dragon_vrip.ply",
     "armadillo": "stanford_armadillo_86k.obj",
     "tower": "artist_dragon_tower_holes.obj",
-}
-# Authors' voxelizer and 16-bit SVDAG wall times on this kind of machine (reference README).
-AUTHORS_S = {
-    ("bunny", 2048): (5.86, 1.62),
-    ("bunny", 4096): (24.02, 5.73),
-    ("dragon", 2048): (7.42, 1.36),
-    ("bunny", 1024): (1.59, 0.55),
-    ("dragon", 1024): (2.97, 0.49),
 }
 
 
@@ -80,7 +72,6 @@ def main() -> None:
             ).stdout
             runs.append(json.loads(out.strip().splitlines()[-1]))
         med = {k: statistics.median(r[k] for r in runs) for k in ("load_s", "voxelize_s", "svdag_s", "peak_rss_mb")}
-        authors = AUTHORS_S.get((args.scene, res))
         entry = {
             "scene": args.scene,
             "resolution": res,
@@ -89,14 +80,10 @@ def main() -> None:
             "num_voxels": runs[0]["num_voxels"],
             "levels": runs[0]["levels"],
         }
-        if authors:
-            entry["authors_s"] = {"voxelize": authors[0], "svdag": authors[1]}
-            entry["ratio_to_authors"] = (med["voxelize_s"] + med["svdag_s"]) / sum(authors)
         results.append(entry)
-        ratio = f"{entry['ratio_to_authors']:.2f}x authors" if authors else ""
         print(
             f"{args.scene} {res}³: voxelize {med['voxelize_s']:.2f}s  svdag {med['svdag_s']:.2f}s  "
-            f"peak {med['peak_rss_mb']:.0f} MiB  voxels {entry['num_voxels']:,}  {ratio}",
+            f"peak {med['peak_rss_mb']:.0f} MiB  voxels {entry['num_voxels']:,}",
             flush=True,
         )
     write_results(args.out, "foundation", results, repeats=args.repeats)

@@ -1,8 +1,9 @@
 """Benchmark: the paper's resolutions through the tiled build (tsvdag/pipeline.py), as a user
 meets it: each configuration is one cold ``tsvdag build MESH --resolution R --method M
---work-dir DIR`` process on the local Dask cluster (one worker per core), its wall time, the
+--work-dir DIR`` process (the default scheduler: one thread per core), its wall time, the
 stage times and the peak resident memory of all its processes together (workers included,
-from its stats JSON), beside the counts and the authors' figures where reference.json has them.
+from its stats JSON), beside the counts and the authors' counts where reference.json has them
+(their times beside ours, in one run: bench_vs_authors.py).
 
 Runs resume: each configuration keeps its work dir under ``--work-root`` (tiles, merged SVDAG),
 so an interrupted benchmark run again continues where it stopped; a configuration whose stats
@@ -33,11 +34,6 @@ REFERENCE = SHARED / "reference" / "reference.json"
 # The paper's Table 2 row of the bunny at 65536³ (nodes + leaves), for comparison only: its mesh
 # and voxelizer may differ a little from ours.
 PAPER_64K = {"svo": 1267.2e6, "svdag": 75.0e6, "ssvdag-original": 58.0e6, "S": 55.5e6, "A": 59.0e6, "SA": 45.0e6}
-# The authors' tools here (reference README): seconds and MiB of voxelizer, SVDAG and S+A.
-AUTHORS = {
-    8192: {"vox": (172.6, 351), "svdag": (30.7, 460), "SA": (136.9, 402)},
-    16384: {"vox": (591.7, 985), "svdag": (106.7, 1186), "SA": (499.5, 1027)},
-}
 
 
 def run_config(resolution: int, method: str, work: Path, out: Path) -> dict:
@@ -116,8 +112,6 @@ def main() -> None:
                 row["reference_tdag16_base"] = ref_bytes
             if resolution == 65536 and method in PAPER_64K:
                 row["paper_total_items"] = PAPER_64K[method]
-            if resolution in AUTHORS:
-                row["authors_s_mib"] = AUTHORS[resolution]
             results = [x for x in results if (x["resolution"], x["method"]) != (resolution, method)] + [row]
             write_results(out, "scale", results, mesh=MESH.name)
             print(

@@ -1,5 +1,6 @@
 """Benchmark: transform-aware DAG construction from the authors' .svo files (issue: groups and
-vectorised search). S+A at 2048³/4096³ and all 8! at 1024³, against the authors' times.
+vectorised search). S+A at 2048³/4096³ and all 8! at 1024³ (beside the authors' tools, measured in
+one run: bench_vs_authors.py).
 
 Each configuration runs in a fresh process: the first build includes JAX compilation, the
 following ones reuse it; compile time is reported as first minus the warm median. Writes JSON.
@@ -21,15 +22,6 @@ from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "data" / "reference"
-# The authors' hierarchical S+A search ("sa") and 8! comparison ("all") wall times (reference README).
-AUTHORS_S = {
-    ("bunny", 2048, "SA"): 11.09,
-    ("bunny", 4096, "SA"): 34.74,
-    ("dragon", 2048, "SA"): 9.43,
-    ("dragon", 1024, "SA"): 3.14,
-    ("dragon", 1024, "all"): 236.86,
-    ("bunny", 1024, "SA"): 3.67,
-}
 CONFIGS = [
     ("bunny", 2048, "SA"),
     ("bunny", 4096, "SA"),
@@ -96,15 +88,10 @@ def main() -> None:
             "warm_median_s": warm,
             "compile_s": max(0.0, first - warm),
         }
-        authors = AUTHORS_S.get((scene, res, method))
-        if authors:
-            entry["authors_s"] = authors
-            entry["ratio_to_authors"] = warm / authors
         results.append(entry)
-        ratio = f"  {entry['ratio_to_authors']:.2f}x authors ({authors} s)" if authors else ""
         print(
             f"{scene} {res}³ {method}: warm {warm:.2f}s  compile {entry['compile_s']:.2f}s  "
-            f"peak {run['peak_rss_mb']:.0f} MiB  verified {run['verified']}{ratio}",
+            f"peak {run['peak_rss_mb']:.0f} MiB  verified {run['verified']}",
             flush=True,
         )
     write_results(args.out, "transforms", results)

@@ -1,5 +1,5 @@
 """Benchmark: S+A+T (translations up to level 4, §4.2) as a user runs it, one cold ``tsvdag build``
-per configuration, against the authors' times in ../shared/data/reference/README.md.
+per configuration (beside the authors' tools, measured in one run: bench_vs_authors.py).
 
 Up to 2048³ the input is the authors' ``.svo`` file (their node order: the counts must equal
 reference.json); above, the mesh through the tiled pipeline (``--work-dir``: an interrupted run
@@ -31,21 +31,6 @@ ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = SHARED / "reference"
 MESHES = {"bunny": "stanford_bunny_zipper.ply", "dragon": "stanford_dragon_vrip.ply",
           "armadillo": "stanford_armadillo_86k.obj"}  # fmt: skip
-
-
-def authors_times() -> dict:
-    """{(scene, res): {column: seconds}} for the sat4 / sat4_ph columns of the reference README."""
-    lines = [ln for ln in (REFERENCE / "README.md").read_text().splitlines() if ln.startswith("|")]
-    header = [c.strip() for c in lines[0].strip("|").split("|")]
-    out = {}
-    for ln in lines[2:]:
-        cells = [c.strip() for c in ln.strip("|").split("|")]
-        if not cells[1].isdigit():  # the header and rule of a later table (the runs beyond 4096³)
-            continue
-        row = dict(zip(header, cells, strict=False))
-        times = {c: float(row[c].split()[0]) for c in ("sat4", "sat4_ph") if row.get(c, "–") not in ("–", "")}
-        out[(row["scene"], int(row["res"]))] = times
-    return out
 
 
 def run_one(scene: str, res: int, work_root: Path, verify: bool, extra: list[str]) -> dict:
@@ -118,7 +103,6 @@ def main() -> None:
         print(cluster_table(json.loads(Path(args.cluster).read_text())["results"]))
         return
     reference = json.loads((REFERENCE / "reference.json").read_text())
-    authors = authors_times()
     work_root = Path(args.work_root)
     work_root.mkdir(parents=True, exist_ok=True)
     results = []
@@ -127,17 +111,12 @@ def main() -> None:
         run = run_one(scene, res, work_root, args.verify or res <= 2048, shlex.split(args.build_args))
         want = reference.get(scene, {}).get(str(res), {}).get("levels", {}).get("SA+T4")
         entry = {"scene": scene, "resolution": res, "method": "SA+T4", **run, "reference_levels": want,
-                 "counts_equal_reference": None if want is None else run["levels"] == want,
-                 "authors_s": authors.get((scene, res), {})}  # fmt: skip
-        ref_s = entry["authors_s"].get("sat4") or entry["authors_s"].get("sat4_ph")
-        if ref_s:
-            entry["time_vs_authors"] = entry["wall_s"] / ref_s
+                 "counts_equal_reference": None if want is None else run["levels"] == want}  # fmt: skip
         results.append(entry)
         print(
             f"{scene} {res}³ SA+T4: {entry['wall_s']:.1f}s (cpu {entry['cpu_s']:.1f}s)"
             f"  peak {entry['peak_rss_mb']:.0f} MiB"
-            f"  counts {'=' if entry['counts_equal_reference'] else '?'} reference  verified {entry.get('verified')}"
-            + (f"  authors {ref_s:.0f}s (x{entry['time_vs_authors']:.2f} of their time)" if ref_s else ""),
+            f"  counts {'=' if entry['counts_equal_reference'] else '?'} reference  verified {entry.get('verified')}",
             flush=True,
         )
         out = args.out or str(ROOT / "benchmarks" / "results" / f"translations_{res}.json")
