@@ -60,7 +60,7 @@ def _ahead_of_time():
         return None
     try:
         module = import_module(EXTENSION)
-    except ImportError:
+    except (ImportError, RuntimeError):  # absent, or built against another numpy's C API
         return None
     return module if module.source_hash() == source_hash() else None
 
