@@ -86,10 +86,15 @@ def group_children(keys: np.ndarray, ids: np.ndarray, slot_bits: int = 3) -> tup
         rows: int32 (m, 2^slot_bits), child ids in slot order, EMPTY where absent.
     """
     parent = keys >> np.uint64(slot_bits)
-    starts = np.flatnonzero(np.r_[True, parent[1:] != parent[:-1]])
-    parent_index = np.cumsum(np.r_[False, parent[1:] != parent[:-1]])
+    new = np.empty(parent.shape[0], bool)
+    new[:1] = True
+    np.not_equal(parent[1:], parent[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    new[:1] = False
+    parent_index = np.cumsum(new, dtype=np.int32)  # int32 like the ids: half the memory of int64
+    del new
     rows = np.full((starts.shape[0], 1 << slot_bits), EMPTY, dtype=np.int32)
-    rows[parent_index, (keys & np.uint64((1 << slot_bits) - 1)).astype(np.intp)] = ids
+    rows[parent_index, (keys & np.uint64((1 << slot_bits) - 1)).astype(np.uint8)] = ids
     return parent[starts], rows
 
 
