@@ -106,3 +106,25 @@ def test_is_reduced_and_tree_counts_without_expanding():
     assert not is_reduced(copy) and tree_counts(copy) == tree_counts(dag)
     empty_leaf = SVDAG(dag.resolution, np.where(np.arange(dag.leaves.shape[0]) == 0, 0, dag.leaves), dag.nodes)
     assert not is_reduced(empty_leaf)
+
+
+def test_level_bar_only_where_it_is_seen(monkeypatch):
+    """A bar on a terminal when asked (tqdm's own rule), else a silent stand-in that never imports tqdm."""
+    import io
+
+    from tsvdag.dag import NoBar, level_bar
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    monkeypatch.setattr("sys.stderr", Terminal())
+    with level_bar(True, 3, "build") as bar:
+        assert type(bar).__name__ == "tqdm"
+        bar.update()
+    assert isinstance(level_bar(False, 3, "build"), NoBar)
+    monkeypatch.setattr("sys.stderr", io.StringIO())  # not a terminal
+    with level_bar(True, 3, "build") as bar:
+        assert isinstance(bar, NoBar)
+        bar.update()
+        bar.set_postfix_str("x")

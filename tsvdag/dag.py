@@ -17,6 +17,7 @@ leaves, point each level-3 node at the ids of its leaves, unique those rows, and
 from __future__ import annotations
 
 import collections
+import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import ClassVar
@@ -103,9 +104,31 @@ def level_bar(enabled: bool, total: int, desc: str, unit: str = "level"):
     update per level, so its cost is nothing beside the level's work. Hidden unless
     ``enabled`` and stderr is a terminal; it clears itself when the stage ends (as the
     voxelizer's bar, :mod:`tsvdag.voxelize`). Use it as a context manager."""
+    if not (enabled and sys.stderr.isatty()):  # what tqdm's disable=None decides, without its import
+        return NoBar()
     from tqdm import tqdm  # ~50 ms to import, paid only where a bar is shown
 
-    return tqdm(total=total, disable=None if enabled else True, desc=desc, unit=unit, leave=False)
+    return tqdm(total=total, desc=desc, unit=unit, leave=False)
+
+
+class NoBar:
+    """A progress bar that shows nothing: what :func:`level_bar` gives where no bar would be
+    seen (``--quiet``, or stderr not a terminal), so that quiet runs never import tqdm."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    def update(self, n: float = 1) -> None:
+        return None
+
+    def set_postfix_str(self, s: str = "", refresh: bool = True) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
 
 
 def build_svdag(bricks: Bricks, progress: bool = False, times: np.ndarray | None = None) -> SVDAG:

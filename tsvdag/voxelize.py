@@ -27,6 +27,7 @@ output bricks.
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
@@ -34,6 +35,7 @@ import numpy as np
 
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution
+from tsvdag.dag import NoBar
 from tsvdag.errors import TsvdagInputError
 from tsvdag.kernels import kernel
 from tsvdag.triangle_table import triangle_table
@@ -431,11 +433,11 @@ def voxelize_box(
 
 
 def _progress(enabled: bool, total: float):
+    if not (enabled and sys.stderr.isatty()):  # what tqdm's disable=None decides, without its import
+        return NoBar()
     from tqdm import tqdm  # ~50 ms to import, paid only where a bar is shown
 
-    return tqdm(
-        total=total, disable=None if enabled else True, desc="voxelize", unit="tri", unit_scale=True, leave=False
-    )
+    return tqdm(total=total, desc="voxelize", unit="tri", unit_scale=True, leave=False)
 
 
 def voxelize_mesh(
