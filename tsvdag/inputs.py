@@ -60,6 +60,17 @@ def load_voxel_array(path: str | Path) -> np.ndarray:
     raise TsvdagInputError(f"{path}: .npz must hold an array 'voxels' (found {', '.join(names) or 'none'})")
 
 
+def read_svo_input(path: str | Path, resolution: int | None = None) -> SVDAG:
+    """The DAG of an ``.svo`` file (file node order), checked against ``resolution`` if given."""
+    path = Path(path)
+    if not path.is_file():
+        raise TsvdagInputError(f"{path}: no such file")
+    dag = read_svo(path)
+    if resolution is not None and check_resolution(resolution) != dag.resolution:
+        raise TsvdagInputError(f"{path}: file has resolution {dag.resolution}, not {resolution}")
+    return dag
+
+
 def load_input(
     source: str | Path, resolution: int | None = None, separability: int = 6, progress: bool = False
 ) -> LoadedInput:
@@ -86,9 +97,7 @@ def load_input(
     if not path.is_file():
         raise TsvdagInputError(f"{path}: no such file")
     if path.suffix.lower() == ".svo":
-        dag = read_svo(path)
-        if resolution is not None and check_resolution(resolution) != dag.resolution:
-            raise TsvdagInputError(f"{path}: file has resolution {dag.resolution}, not {resolution}")
+        dag = read_svo_input(path, resolution)
         timings["load"] = time.perf_counter() - t0
         t1 = time.perf_counter()
         bricks = expand(dag)

@@ -40,14 +40,13 @@ import numpy as np
 
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution, root_level
-from tsvdag.dag import SVDAG, build_svdag, is_reduced, level_bar, tree_counts
+from tsvdag.dag import SVDAG, build_svdag, expand, is_reduced, level_bar, tree_counts
 from tsvdag.engine import Engine, MemorySampler
 from tsvdag.errors import TsvdagInputError
-from tsvdag.inputs import ARRAY_SUFFIXES, SCENE_PREFIX, load_input
+from tsvdag.inputs import ARRAY_SUFFIXES, SCENE_PREFIX, load_input, read_svo_input
 from tsvdag.meshio import load_mesh
 from tsvdag.scenes import make_scene
 from tsvdag.stats import peak_rss_mb, svo_level_counts
-from tsvdag.svo_io import read_svo
 from tsvdag.tile_dag import TileDAG, build_tile, check_tile_size, merge_tiles, on_tile_grid, tile_count
 from tsvdag.voxelize import faces_near_boxes, fit_to_grid, voxelize_box
 
@@ -387,70 +386,46 @@ def _svo_levels(resolution: int, size: int, summaries: list[dict]) -> list[int]:
 
 
 def _read_whole(source, resolution, separability, tile_resolution, progress) -> TiledBuild:
-    """An ``.svo`` file (its DAG, in file order) or a voxel array, read in this process."""
-    if Path(source).suffix.lower() == ".svo":
-        reduced = _read_reduced_svo(source, resolution, tile_resolution)
-        if reduced is not None:
-            return reduced
+    """An ``.svo`` file (its DAG, in file order) or a voxel array, read in this process. An
+    ``.svo`` file whose DAG is already its SVDAG (:func:`tsvdag.dag.is_reduced`, as the authors'
+    files are) serves as the SVDAG, its counts from the DAG (:func:`tsvdag.dag.tree_counts`),
+    without expanding it to bricks and building it again (half the input stage's time and memory)."""
     t_start = time.perf_counter()
-    loaded = load_input(source, resolution, separability, progress)
-    timings = dict(loaded.timings_s)
-    res = loaded.bricks.resolution
+    if Path(source).suffix.lower() == ".svo":
+        dag = read_svo_input(source, resolution)
+        timings = {"load": time.perf_counter() - t_start}
+        kind, bricks = "svo", None
+        t0 = time.perf_counter()
+        if is_reduced(dag):
+            svdag = dag
+            num_voxels, svo_levels = tree_counts(dag)
+            timings["svdag"] = time.perf_counter() - t0  # the stage that gives the SVDAG: checking it is one
+        else:
+            bricks = expand(dag)
+            timings["decode_input"] = time.perf_counter() - t0
+    else:
+        loaded = load_input(source, resolution, separability, progress)
+        timings, kind, bricks, dag = dict(loaded.timings_s), loaded.kind, loaded.bricks, None
     if tile_resolution is not None:
-        check_tile_size(res, tile_resolution)
-    t0 = time.perf_counter()
-    svdag = build_svdag(loaded.bricks, progress)
-    timings["svdag"] = time.perf_counter() - t0
+        check_tile_size((dag if bricks is None else bricks).resolution, tile_resolution)
+    if bricks is not None:
+        t0 = time.perf_counter()
+        svdag = build_svdag(bricks, progress)
+        timings["svdag"] = time.perf_counter() - t0
+        num_voxels, svo_levels = bricks.num_voxels, svo_level_counts(bricks)
     timings["total"] = time.perf_counter() - t_start
     peak = peak_rss_mb()
     return TiledBuild(
         svdag=svdag,
-        num_voxels=loaded.bricks.num_voxels,
-        svo_levels=svo_level_counts(loaded.bricks),
-        tile_resolution=res,
-        tiles_total=1,
-        tiles_reused=0,
-        timings_s=timings,
-        peak_rss_mb=peak,
-        process_peaks_mb=[peak],
-        kind=loaded.kind,
-        bricks=loaded.bricks,
-        input_dag=loaded.dag,
-    )
-
-
-def _read_reduced_svo(source, resolution, tile_resolution) -> TiledBuild | None:
-    """An ``.svo`` file whose DAG is already its SVDAG (:func:`tsvdag.dag.is_reduced`, as the
-    authors' files are): that DAG serves as the SVDAG and its counts as the voxels', without
-    expanding it to bricks and building it again (half the time and memory of the input stage).
-    None for any other file, which is expanded and built as before."""
-    t_start = time.perf_counter()
-    path = Path(source)
-    if not path.is_file():
-        raise TsvdagInputError(f"{path}: no such file")
-    dag = read_svo(path)
-    if resolution is not None and check_resolution(resolution) != dag.resolution:
-        raise TsvdagInputError(f"{path}: file has resolution {dag.resolution}, not {resolution}")
-    if tile_resolution is not None:
-        check_tile_size(dag.resolution, tile_resolution)
-    timings = {"load": time.perf_counter() - t_start}
-    t0 = time.perf_counter()
-    if not is_reduced(dag):
-        return None
-    num_voxels, svo_levels = tree_counts(dag)
-    timings["svdag"] = time.perf_counter() - t0  # the stage that gives the SVDAG: here, checking it is one
-    timings["total"] = time.perf_counter() - t_start
-    peak = peak_rss_mb()
-    return TiledBuild(
-        svdag=dag,
         num_voxels=num_voxels,
         svo_levels=svo_levels,
-        tile_resolution=dag.resolution,
+        tile_resolution=svdag.resolution,
         tiles_total=1,
         tiles_reused=0,
         timings_s=timings,
         peak_rss_mb=peak,
         process_peaks_mb=[peak],
-        kind="svo",
+        kind=kind,
+        bricks=bricks,
         input_dag=dag,
     )
