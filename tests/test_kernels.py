@@ -91,3 +91,22 @@ def test_merge_entries_against_numpy():
             assert (a[j], b[j]) == min(zip(major[sel], minor[sel], strict=True))
         k2, m2, a2, b2 = merge_entries(keys, masks, None, None, timed=False)
         assert np.array_equal(k2, k) and np.array_equal(m2, m) and a2.size == b2.size == 0
+
+
+@aot
+def test_ahead_of_time_kernels_release_the_gil():
+    """While a compiled kernel runs on one thread, Python code runs on another (the AOT wrappers
+    are built with numba's release_gil, as nogil=True does for the JIT): a GIL held for the
+    whole sort would let the main thread count nothing until the kernel returned."""
+    import threading
+
+    keys = np.random.default_rng(0).integers(0, 1 << 40, 2_000_000).astype(np.int64)
+    order = np.arange(keys.shape[0], dtype=np.int64)
+    worker = threading.Thread(target=kernels.kernel("std_sort"), args=(order, keys, 2 * (keys.size.bit_length() - 1)))
+    worker.start()
+    counted = 0
+    while worker.is_alive():
+        counted += 1
+    worker.join()
+    assert counted > 10_000
+    assert np.array_equal(keys[order], np.sort(keys)[::-1])

@@ -99,16 +99,17 @@ def group_children(keys: np.ndarray, ids: np.ndarray, slot_bits: int = 3) -> tup
     return parent[starts], rows
 
 
-def level_bar(enabled: bool, total: int, desc: str, unit: str = "level"):
+def level_bar(enabled: bool, total: float, desc: str, unit: str = "level", **options):
     """A tqdm bar on stderr for a stage that runs level by level (build, encode, decode): one
     update per level, so its cost is nothing beside the level's work. Hidden unless
     ``enabled`` and stderr is a terminal; it clears itself when the stage ends (as the
-    voxelizer's bar, :mod:`tsvdag.voxelize`). Use it as a context manager."""
+    voxelizer's bar, :mod:`tsvdag.voxelize`). Use it as a context manager; ``options`` go to
+    tqdm (``unit_scale``)."""
     if not (enabled and sys.stderr.isatty()):  # what tqdm's disable=None decides, without its import
         return NoBar()
     from tqdm import tqdm  # ~50 ms to import, paid only where a bar is shown
 
-    return tqdm(total=total, desc=desc, unit=unit, leave=False)
+    return tqdm(total=total, desc=desc, unit=unit, leave=False, **options)
 
 
 class NoBar:

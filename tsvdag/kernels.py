@@ -1,15 +1,15 @@
 """The compiled kernels of a cold command, built ahead of time by the install.
 
-Two numba kernels sit on every build's path: the voxelizer's triangle tests
-(:func:`tsvdag.voxel_kernel.emit_voxels`) and the encoder's replay of ``std::sort``
-(:func:`tsvdag._stdsort.std_sort`). Through numba's JIT a cold process pays for them before any
-work: ~0.3 s to import numba (which imports scipy), ~0.1 s per kernel to load it from numba's
-cache, ~70 MiB of memory. So ``pip install`` compiles them ahead of time into the extension
-module ``tsvdag._kernels`` (``numba.pycc``, driven by ``setup.py`` through :func:`build_extension`),
-from the same Python source, and :func:`kernel` hands out that build when it was made from the
-source on disk: the extension carries a hash of the kernel modules (:func:`source_hash`). An
-edited kernel, a checkout without a build, or ``TSVDAG_JIT=1`` get numba's JIT of the same
-function instead, with the same results.
+Three numba kernels sit on every build's path: the voxelizer's triangle tests and brick merge
+(:func:`tsvdag.voxel_kernel.emit_voxels`, :func:`tsvdag.voxel_kernel.merge_bricks`) and the
+encoder's replay of ``std::sort`` (:func:`tsvdag._stdsort.std_sort`). Through numba's JIT a cold
+process pays for them before any work: ~0.3 s to import numba (which imports scipy), ~0.1 s per
+kernel to load it from numba's cache, ~70 MiB of memory. So ``pip install`` compiles them ahead
+of time into the extension module ``tsvdag._kernels`` (``numba.pycc``, driven by ``setup.py``
+through :func:`build_extension`), from the same Python source, and :func:`kernel` hands out that
+build when it was made from the source on disk: the extension carries a hash of the kernel
+modules (:func:`source_hash`). An edited kernel, a checkout without a build, or ``TSVDAG_JIT=1``
+get numba's JIT of the same function instead, with the same results.
 
 The ahead-of-time functions release the GIL while they run, as the JIT ones do (``nogil``), so
 that threads voxelize tiles side by side: pycc has no such option, so the build compiles its
@@ -19,6 +19,7 @@ keeps its own JIT kernels (:mod:`search.window_hash`): its jobs run for minutes.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import platform
@@ -54,8 +55,10 @@ def source_hash() -> int:
     return int.from_bytes(h.digest()[:8], "little") >> 1
 
 
+@functools.cache
 def _ahead_of_time():
-    """The extension module if it exists and was built from this source, else None."""
+    """The extension module if it exists and was built from this source, else None (looked up
+    once per process: the source hash reads the kernel files)."""
     if os.environ.get("TSVDAG_JIT"):
         return None
     try:
@@ -70,10 +73,7 @@ def kernel(name: str):
     else numba's JIT (``cache=True``: compiled once per machine)."""
     if name not in _loaded:
         aot = _ahead_of_time()
-        if aot is not None:
-            _loaded[name] = getattr(aot, name)
-        else:
-            _loaded[name] = getattr(import_module(KERNELS[name][0]), name)
+        _loaded[name] = getattr(aot if aot is not None else import_module(KERNELS[name][0]), name)
     return _loaded[name]
 
 
@@ -85,7 +85,7 @@ def compiled_ahead() -> bool:
 def _nogil_exports() -> None:
     """Make pycc compile its Python wrappers with the GIL released around the kernel: its
     compiler builds them from a fresh ``Flags()``, whose ``release_gil`` is what ``nogil=True``
-    sets for the JIT (tests/test_kernels.py checks that two threads overlap)."""
+    sets for the JIT (tests/test_kernels.py checks that Python runs while a kernel does)."""
     from numba.core.compiler import Flags
     from numba.pycc import compiler
 

@@ -27,7 +27,6 @@ output bricks.
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
@@ -35,7 +34,7 @@ import numpy as np
 
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution
-from tsvdag.dag import NoBar
+from tsvdag.dag import level_bar
 from tsvdag.errors import TsvdagInputError
 from tsvdag.kernels import kernel
 from tsvdag.triangle_table import triangle_table
@@ -365,9 +364,7 @@ def voxelize_triangles(
         bar.update(len(near))
         return out
 
-    # numpy releases the GIL in its kernels, so threads over tiles use every core.
-    with ThreadPoolExecutor(max_workers=min(os.cpu_count() or 1, len(pieces))) as pool:
-        parts = list(pool.map(one_tile, pieces))
+    parts = _map_pieces(one_tile, pieces, os.cpu_count() or 1)
     bar.close()
     return _assemble(resolution, parts, s, times)
 
@@ -424,20 +421,20 @@ def voxelize_box(
             verts[near], corner, s, lower, upper, conservative, resolution, ids[near] if times else None
         )
 
-    if threads <= 1 or len(pieces) == 1:
-        parts = [one_tile(piece) for piece in pieces]
-    else:
-        with ThreadPoolExecutor(max_workers=min(threads, len(pieces))) as pool:
-            parts = list(pool.map(one_tile, pieces))
-    return _assemble(resolution, parts, s, times)
+    return _assemble(resolution, _map_pieces(one_tile, pieces, threads), s, times)
+
+
+def _map_pieces(fn, pieces: list, threads: int) -> list:
+    """``[fn(p) for p in pieces]`` on up to ``threads`` threads: the kernel and numpy release the
+    GIL, so threads over the authors' tiles use every core."""
+    if threads <= 1 or len(pieces) <= 1:
+        return [fn(piece) for piece in pieces]
+    with ThreadPoolExecutor(max_workers=min(threads, len(pieces))) as pool:
+        return list(pool.map(fn, pieces))
 
 
 def _progress(enabled: bool, total: float):
-    if not (enabled and sys.stderr.isatty()):  # what tqdm's disable=None decides, without its import
-        return NoBar()
-    from tqdm import tqdm  # ~50 ms to import, paid only where a bar is shown
-
-    return tqdm(total=total, desc="voxelize", unit="tri", unit_scale=True, leave=False)
+    return level_bar(enabled, total, "voxelize", unit="tri", unit_scale=True)
 
 
 def voxelize_mesh(
