@@ -167,7 +167,12 @@ class PermutationGroup:
     @classmethod
     def _trusted(cls, perms: np.ndarray, name: str) -> PermutationGroup:
         """A group from rows known to form a group (duplicates allowed): sorts and labels them."""
-        perms = np.unique(np.asarray(perms, dtype=np.int8), axis=0)
+        # distinct rows in lexicographic order, which is their Lehmer rank order (np.unique here
+        # would import numpy.ma: 35 ms of a cold build)
+        perms = np.asarray(perms, dtype=np.int8)
+        present = np.zeros(factorial(perms.shape[1]), bool)
+        present[lehmer_rank(perms)] = True
+        perms = lehmer_unrank(np.flatnonzero(present), perms.shape[1]).astype(np.int8)
         kind, ids = _id_kind(perms)
         order = np.argsort(ids, kind="stable")
         perms, ids = np.ascontiguousarray(perms[order]), ids[order]
@@ -194,9 +199,8 @@ class PermutationGroup:
         n = _check_n(n)
         rows = _element_rows(elements, n)
         name_of = _Namer(rows)
-        ranks = np.unique(lehmer_rank(rows))
         allowed = np.zeros(factorial(n), dtype=bool)
-        allowed[ranks] = True
+        allowed[lehmer_rank(rows)] = True  # (np.unique here would import numpy.ma: 35 ms of a cold build)
         if not allowed[0]:
             ident = f"{name_of.kind} transform 0" if name_of.kind != "lehmer" else format_perm(range(n))
             raise GroupError(f"not a group: the identity ({ident}) is missing")

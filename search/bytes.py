@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search.distinct_rows import sorted_distinct
+
 
 @dataclass(frozen=True)
 class ByteTable:
@@ -19,7 +21,7 @@ class ByteTable:
 
     @property
     def num_classes(self) -> int:
-        return int(np.unique(self.canonical).shape[0])
+        return int(sorted_distinct(self.canonical).shape[0])
 
 
 def byte_table(group) -> ByteTable:

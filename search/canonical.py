@@ -9,18 +9,18 @@ are equivalent iff their canonical forms are equal, so the node count of a level
 of G-orbits of its subtrees, independent of which member is kept.
 
 Cost: the images are compared slot by slot over (item, element) pairs, and only the elements
-still reaching the smallest image so far stay (:func:`_smallest_images`). An empty child (or
-empty octant byte) has key 0 whatever the element, so the first slots, where some image is
-empty, settle from the item's occupancy byte alone: a per-group table of 256 entries gives the
-elements left after them (:func:`_empty_prefixes`). Those are few when the group is large
-(for the affine group of order 1344 about 70 of the 1344 per node), and every later slot keeps
-only the elements reaching that slot's minimum, usually a coset of a small stabilizer; so the
-work per item is far below the 8·|G| keys of comparing every image whole (bunny 1024³, order
-1344: 40 s before, most of it in a (S, |G|, |G|) table of coset representatives that no longer
-exists). Work goes in chunks of about CHUNK_ELEMENTS / 8 pairs, so memory is bounded whatever
-the scene. Numpy and not a jitted kernel: the work is gathers and segment minima that XLA:CPU
-does no faster here (measured: bunny 2048³ S+A, 1.3 s against 5.3 s with compilation), and a
-build that never imports JAX starts in a fraction of a second and stays ~200 MiB smaller.
+still reaching the smallest image so far stay (:func:`search.level_kernels.smallest_images`,
+compiled). An empty child (or empty octant byte) has key 0 whatever the element, so the first
+slots, where some image is empty, settle from the item's occupancy byte alone: a per-group table
+of 256 entries gives the elements left after them (:func:`_empty_prefixes`). Those are few when
+the group is large (for the affine group of order 1344 about 70 of the 1344 per node), and every
+later slot keeps only the elements reaching that slot's minimum, usually a coset of a small
+stabilizer; so the work per item is far below the 8·|G| keys of comparing every image whole.
+Items go in chunks of CHUNK_ITEMS, so memory is bounded whatever the scene. A compiled kernel
+and not numpy or JAX: per item the work is a few dozen keys and comparisons, which numpy pays
+for in passes over whole arrays (bunny 2048³ S+A: 0.7 s in numpy form) and XLA:CPU no faster
+(1.3 s against 5.3 s with compilation, measured when this was numpy); the ahead-of-time build
+keeps a cold build free of numba's and JAX's imports.
 """
 
 from __future__ import annotations
@@ -30,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from search.compiled import kernel
 from search.distinct_rows import distinct_rows
 from search.stabilizers import Stabilizers
 
-CHUNK_ELEMENTS = 1 << 20  # 8 × (item, element) pairs per kernel call (~20 MiB of temporaries at most)
+CHUNK_ITEMS = 1 << 17  # items per kernel call (their keys' inputs: ~30 MiB)
 
 
 @dataclass(frozen=True)
@@ -242,20 +243,9 @@ def merge_chunks(group, parts: list[LevelCanon]) -> LevelCanon:
     )
 
 
-def _chunk_rows(order: int) -> int:
-    """Items per kernel call in the worst case, when every element ties on an item's empty
-    prefix (CHUNK_ELEMENTS / (8·|G|)); calls hold about that many times |G| pairs."""
-    return max(1, CHUNK_ELEMENTS // (8 * order))
-
-
-def _chunks(count: np.ndarray, order: int):
-    """Consecutive slices of items holding about ``_chunk_rows(order)·|G|`` (item, element)
-    pairs each (at least one item), from int (n,) pairs per item."""
-    budget = _chunk_rows(order) * order
-    begin = np.cumsum(count, dtype=np.int64) - count  # first pair of each item
-    cuts = np.flatnonzero(np.diff(begin // budget)) + 1
-    edges = [0, *cuts.tolist(), count.shape[0]]
-    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+def _chunks(n: int) -> list[slice]:
+    """Consecutive slices of at most CHUNK_ITEMS of n items (one empty slice if n is 0)."""
+    return [slice(a, min(a + CHUNK_ITEMS, n)) for a in range(0, max(n, 1), CHUNK_ITEMS)]
 
 
 def _empty_prefixes(group, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -283,66 +273,39 @@ def _empty_prefixes(group, positions: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return depth, start, members.astype(np.int64)
 
 
-def _pair_counts(prefixes, occupancy: np.ndarray) -> np.ndarray:
-    """The (item, element) pairs each item starts with after its empty prefix, int32 (n,)."""
-    return np.diff(prefixes[1]).astype(np.int32)[occupancy]
-
-
-def _smallest_images(group, occupancy: np.ndarray, positions: np.ndarray, prefixes, key_of):
+def _smallest_images(group, occupancy: np.ndarray, positions: np.ndarray, prefixes, keys: tuple):
     """Lexicographically smallest image of each item under every group element, comparing
-    image positions in the order ``positions`` (int64 (8,)).
+    image positions in the order ``positions`` (int (S,)).
 
     occupancy: uint8 (n,) occupancy bytes; prefixes: :func:`_empty_prefixes` of ``positions``;
-    key_of(item, source_slot, element): int64 keys of the image position holding the item's
-    slot ``source_slot`` under the element, for int64 (p,) arrays (0 for an empty slot, else
-    positive). Returns the smallest image's keys int64 (n, 8) by image position, g* int32 (n,)
-    (the first element reaching it) and the stabilizer of that image, packed uint8
-    (n, ceil(|G| / 8)) as by ``np.packbits``.
-
-    Works over (item, element) pairs, grouped by item with elements ascending: each position
-    keeps the pairs reaching their item's minimum there, so g* is an item's first pair. The
-    elements reaching the minimum are A = Stab(K)∘g*, so Stab(K) = {a∘g*⁻¹ : a ∈ A}.
+    keys: (values int64, base int64 (n·S,), steps int32, offset int32 (n·S,), extra int64
+    (n·S,)), the image keys as :func:`search.level_kernels.smallest_images` reads them (0 for
+    an empty slot, else positive). Returns the smallest image's keys int64 (n, S) by image
+    position, g* int32 (n,) (the first element reaching it) and the stabilizer of that image,
+    packed uint8 (n, ceil(|G| / 8)) as by ``np.packbits``: the elements reaching the minimum
+    are A = Stab(K)∘g*, so Stab(K) = {a∘g*⁻¹ : a ∈ A}.
     """
     n, order, slots = occupancy.shape[0], group.order, group.n
     depth, start, members = prefixes
-    node, index = _ranges(start[occupancy], _pair_counts(prefixes, occupancy))
-    element = members[index]
-    settled = depth[occupancy]  # positions already decided per item (all empty)
-    inv_perm = np.argsort(group.perms, axis=1).astype(np.int64).ravel()  # [g·slots + j] = g⁻¹(j)
     best = np.zeros((n, slots), np.int64)
     g_star = np.zeros(n, np.int32)
     stab = np.zeros((n, (order + 7) // 8), np.uint8)
-    for step in range(slots + 1):
-        at = settled[node] + step  # the position each pair compares next, in ``positions``
-        done = at >= slots  # an item's pairs all finish at one step
-        if done.any():
-            _retire(group, node[done], element[done], g_star, stab)
-            live = ~done
-            node, element, at = node[live], element[live], at[live]
-        if node.shape[0] == 0:
-            break
-        new = np.empty(node.shape[0], bool)  # the first pair of each item
-        new[0] = True
-        np.not_equal(node[1:], node[:-1], out=new[1:])
-        heads = np.flatnonzero(new)
-        pos = positions[at]
-        key = key_of(node, inv_perm[element * slots + pos], element)
-        smallest = np.minimum.reduceat(key, heads)
-        best[node[heads], pos[heads]] = smallest
-        keep = key == np.repeat(smallest, np.diff(heads, append=node.shape[0]))
-        node, element = node[keep], element[keep]
+    kernel("smallest_images")(
+        np.ascontiguousarray(occupancy, np.uint8), np.asarray(positions, np.int64), depth, start, members,
+        _inverse_perms(group), _table(group), np.ascontiguousarray(group.inverse, np.int32), *keys,
+        best, g_star, stab,
+    )  # fmt: skip
     return best, g_star, stab
 
 
-def _retire(group, node: np.ndarray, element: np.ndarray, g_star: np.ndarray, stab: np.ndarray) -> None:
-    """Record finished items: the elements reaching each one's smallest image (int64 (p,) pairs,
-    grouped by item, ascending) give g*, the first, and the stabilizer bits, set in place."""
-    new = np.empty(node.shape[0], bool)
-    new[0] = True
-    np.not_equal(node[1:], node[:-1], out=new[1:])
-    g_star[node[new]] = element[new]
-    h = group.table[element, group.inverse[g_star[node]]]  # a∘g*⁻¹
-    np.bitwise_or.at(stab, (node, h >> 3), (128 >> (h & 7)).astype(np.uint8))
+def _inverse_perms(group) -> np.ndarray:
+    """int64 (|G|·S,): [g·S + j] = g⁻¹(j), the source slot of image position j."""
+    return np.argsort(group.perms, axis=1).astype(np.int64).ravel()
+
+
+def _table(group) -> np.ndarray:
+    """The composition table flattened, int32 (|G|·|G|,): [a·|G| + b] = a∘b."""
+    return np.ascontiguousarray(group.table, np.int32).ravel()
 
 
 def _occupancy(nonempty: np.ndarray) -> np.ndarray:
@@ -365,9 +328,9 @@ def canonicalise_leaves(group, leaves: np.ndarray) -> LevelCanon:
     best = np.empty(n, np.uint64)
     g_star = np.empty(n, np.int32)
     stabs = _ChunkStabilizers(n)
-    for part in _chunks(_pair_counts(prefixes, occupancy), group.order):
-        key_of = _leaf_keys(group, octants[part])
-        keys, g_star[part], bits = _smallest_images(group, occupancy[part], positions, prefixes, key_of)
+    for part in _chunks(n):
+        keys_in = _leaf_keys(group, octants[part])
+        keys, g_star[part], bits = _smallest_images(group, occupancy[part], positions, prefixes, keys_in)
         stabs.add(part, bits)
         # byte j of the image at bits 8j..8j+7
         best[part] = (keys.astype(np.uint64) << (np.uint64(8) * np.arange(8, dtype=np.uint64))).sum(
@@ -393,53 +356,42 @@ def canonicalise_masks(group, masks: np.ndarray) -> LevelCanon:
     best = np.empty(n, np.uint8)
     g_star = np.empty(n, np.int32)
     stabs = _ChunkStabilizers(n)
-    for part in _chunks(_pair_counts(prefixes, masks), group.order):
-        flat = masks[part].astype(np.int64)
-
-        def key_of(item, slot, element, flat=flat):
-            return (flat[item] >> slot) & 1
-
-        keys, g_star[part], bits = _smallest_images(group, masks[part], positions, prefixes, key_of)
+    values, steps = np.arange(2, dtype=np.int64), np.zeros(group.order, np.int32)  # a slot's key: its bit
+    for part in _chunks(n):
+        bit = ((masks[part, None].astype(np.int64) >> np.arange(slots)) & 1).ravel()
+        zero = np.zeros(bit.shape[0], np.int32)
+        keys_in = (values, bit, steps, zero, zero.astype(np.int64))
+        keys, g_star[part], bits = _smallest_images(group, masks[part], positions, prefixes, keys_in)
         stabs.add(part, bits)
         best[part] = (keys << np.arange(slots)).sum(axis=1).astype(np.uint8)
     return _finish(group, best[:, None], g_star, stabs)
 
 
-def _leaf_keys(group, octants: np.ndarray):
-    """key_of for :func:`_smallest_images` over leaves: the byte at an image position, the byte
-    of the source octant mapped by the element (0 stays 0). octants: uint8 (B, 8) leaf bytes."""
+def _leaf_keys(group, octants: np.ndarray) -> tuple:
+    """The image keys of leaves for :func:`_smallest_images`: at an image position the byte of
+    the source octant mapped by the element (0 stays 0). octants: uint8 (B, 8) leaf bytes."""
     byte_images = group.byte_images().astype(np.int64).ravel()  # [g·256 + b]
-    flat = octants.astype(np.int64).ravel()
-
-    def key_of(item, slot, element):
-        return byte_images[element * 256 + flat[item * 8 + slot]]
-
-    return key_of
+    steps = np.arange(group.order, dtype=np.int32) * 256
+    zero = np.zeros(octants.size, np.int32)
+    return byte_images, octants.astype(np.int64).ravel(), steps, zero, zero.astype(np.int64)
 
 
-def _node_keys(group, cid, t, stab, reps):
-    """key_of for :func:`_smallest_images` over nodes: the pointer of a slot under g, as one key
-    ``(item + 1) << bits | transform`` (0 = empty), which orders pointers as the (item,
+def _node_keys(group, cid, t, stab, reps) -> tuple:
+    """The image keys of nodes for :func:`_smallest_images`: the pointer of a slot under g, as
+    one key ``(item + 1) << bits | transform`` (0 = empty), which orders pointers as the (item,
     transform) pairs, so an image is compared as 8 keys. cid, t, stab: int32 (B, 8) child
     canonical item (-1 = empty), transform index, stabilizer class; reps: int32 (S, |G|) coset
     representatives. The pointer (c, T) seen through g is (c, rep(g∘T)).
     """
-    order, slots = group.order, group.n
+    order = group.order
     bits = max(1, (order - 1).bit_length())
-    table = group.table.ravel()
     cid = cid.ravel()
     empty = cid < 0
     item_key = np.where(empty, 0, (cid.astype(np.int64) + 1) << bits)  # int64 (B·slots,)
     # an empty slot reads an appended row of zeros instead of its stabilizer's: key 0, no mask
-    reps = np.concatenate([reps.ravel(), np.zeros(order, reps.dtype)])
-    row = np.where(empty, reps.shape[0] - order, stab.ravel() * order).astype(np.int32)  # S·|G| < 2³¹
-    t = t.ravel().astype(np.int32)
-
-    def key_of(item, slot, element):
-        i = item * slots + slot
-        return reps[row[i] + table[element * order + t[i]]] | item_key[i]
-
-    return key_of
+    values = np.concatenate([reps.ravel(), np.zeros(order, reps.dtype)]).astype(np.int64)
+    row = np.where(empty, values.shape[0] - order, stab.ravel().astype(np.int64) * order)
+    return values, row, _table(group), np.ascontiguousarray(t, np.int32).ravel(), item_key
 
 
 def canonicalise_nodes(
@@ -463,8 +415,8 @@ def canonicalise_nodes(
     rows = np.empty((n, slots), np.uint32 if narrow else np.int64)
     g_star = np.empty(n, np.int32)
     stabs = _ChunkStabilizers(n)
-    for part in _chunks(_pair_counts(prefixes, occupancy), order):
-        key_of = _node_keys(group, child_item[part], child_transform[part], child_stab[part], reps)
-        rows[part], g_star[part], bits = _smallest_images(group, occupancy[part], positions, prefixes, key_of)
+    for part in _chunks(n):
+        keys_in = _node_keys(group, child_item[part], child_transform[part], child_stab[part], reps)
+        rows[part], g_star[part], bits = _smallest_images(group, occupancy[part], positions, prefixes, keys_in)
         stabs.add(part, bits)
     return _finish(group, rows, g_star, stabs)

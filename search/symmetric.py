@@ -30,6 +30,7 @@ import numpy as np
 from groups import lehmer_rank as _lehmer_rank_slow
 from groups import lehmer_unrank
 from search.canonical import LevelCanon, empty_level
+from search.distinct_rows import sorted_distinct
 
 ORDER = 40320
 BATCH_PAIRS = 1 << 18  # (item, candidate) pairs per batch
@@ -86,7 +87,7 @@ def _candidates(sigma0: np.ndarray, betas: np.ndarray) -> np.ndarray:
 
 def _batches(starts: np.ndarray):
     """Yield (rows, run permutations) batches of items that share a run structure."""
-    for mask in np.unique(starts):
+    for mask in sorted_distinct(starts):
         rows = np.flatnonzero(starts == mask)
         betas = _run_permutations(int(mask))
         step = max(1, BATCH_PAIRS // betas.shape[0])

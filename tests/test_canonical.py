@@ -114,8 +114,8 @@ def test_canonical_kernel_does_not_depend_on_the_chunk_size(monkeypatch):
     grid = np.random.default_rng(3).random((64,) * 3) < 0.03
     bricks = Bricks.from_dense(grid)
     whole = build_dag(bricks, "SA")
-    monkeypatch.setattr(canonical, "CHUNK_ELEMENTS", 8 * 48)  # one node per chunk
-    assert canonical._chunk_rows(48) == 1
+    monkeypatch.setattr(canonical, "CHUNK_ITEMS", 1)  # one node per chunk
+    assert len(canonical._chunks(5)) == 5
     tiny = build_dag(bricks, "SA")
     assert tiny.level_counts() == whole.level_counts()
     for a, b in zip(tiny.child_item + tiny.child_transform, whole.child_item + whole.child_transform, strict=True):

@@ -1,11 +1,11 @@
 """search.distinct_rows: exact classes of equal rows, numbered by first occurrence."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from search import distinct_rows as dr
+from search import level_kernels
 
 
 def _oracle(rows: np.ndarray) -> tuple[list[int], list[int]]:
@@ -35,12 +35,11 @@ def test_classes_equal_a_first_occurrence_oracle(kind, n, values, seed):
     assert (first.tolist(), inverse.tolist()) == _oracle(rows)
 
 
-@pytest.mark.parametrize("compare_rows", [1, 7, 1 << 21])
-def test_a_hash_collision_falls_back_to_the_rows_themselves(monkeypatch, compare_rows):
-    """Every row hashed alike: equal hashes are candidates only, the rows decide."""
+def test_a_hash_collision_is_decided_by_the_rows_themselves(monkeypatch):
+    """Every row hashed alike (the kernel's Python source run with a constant hash): equal
+    hashes are candidates only, the rows decide."""
     rows = np.random.default_rng(1).integers(0, 3, (500, 8)).astype(np.uint32)
-    monkeypatch.setattr(dr, "_row_hashes", lambda words: np.zeros(words.shape[0], np.uint64))
-    monkeypatch.setattr(dr, "COMPARE_ROWS", compare_rows)
-    first, inverse = dr.distinct_rows(rows)
+    monkeypatch.setattr(level_kernels, "_row_hash", lambda words, r: np.uint64(0))
+    first, inverse = level_kernels.distinct_rows.py_func(rows.view(np.uint64).reshape(500, 4))
     assert (first.tolist(), inverse.tolist()) == _oracle(rows)
     np.testing.assert_array_equal(rows[first][inverse], rows)

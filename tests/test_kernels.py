@@ -171,3 +171,61 @@ def test_index_kernels_agree_for_both_entry_types(tag):
                                     keys, ents, directory.astype(np.int64), 64 - bits, out_b, out_key, 0)  # fmt: skip
         outs.append((count, a_next, dead, sorted(zip(out_b[:count].tolist(), out_key[:count].tolist(), strict=True))))
     assert outs[0] == outs[1] and outs[0][0] > 0
+
+
+def test_order_kernels_against_numpy():
+    """class_min: the lexicographically least (major, minor) per class; sorted_row_seeds:
+    boost's hash_combine over each row sorted, with empty children as 0xFFFFFFFF (also where
+    the child level is empty)."""
+    rng = np.random.default_rng(5)
+    classes = rng.integers(0, 300, 20000).astype(np.int32)
+    classes[:300] = np.arange(300)
+    times = np.stack([rng.integers(0, 4, 20000), rng.integers(0, 1 << 40, 20000)], axis=1).astype(np.uint64)
+    got = kernels.kernel("class_min")(classes, times, 300)
+    for c in rng.choice(300, 40, replace=False):
+        assert tuple(got[c]) == min(map(tuple, times[classes == c]))
+
+    def numpy_seeds(values):
+        seed = np.zeros(values.shape[0], np.uint64)
+        u = np.uint64
+        with np.errstate(over="ignore"):
+            for j in range(values.shape[1]):
+                seed ^= values[:, j] + u(0x9E3779B9) + (seed << u(6)) + (seed >> u(2))
+        return seed
+
+    seeds = kernels.kernel("sorted_row_seeds")
+    rows = rng.integers(-1, 50, (3000, 8))
+    handle = rng.integers(0, 1 << 40, 50)
+    mapped = np.where(rows < 0, np.uint64(0xFFFFFFFF), handle[np.maximum(rows, 0)].astype(np.uint64))
+    assert np.array_equal(seeds(rows, handle, True), numpy_seeds(np.sort(mapped, axis=1)))
+    leaf = rng.integers(0, 256, (3000, 8))
+    assert np.array_equal(
+        seeds(leaf, np.zeros(0, np.int64), False), numpy_seeds(np.sort(leaf.astype(np.uint64), axis=1))
+    )
+    empty = np.full((4, 8), -1, np.int64)
+    assert np.array_equal(
+        seeds(empty, np.zeros(0, np.int64), True), numpy_seeds(np.full((4, 8), 0xFFFFFFFF, np.uint64))
+    )
+
+
+@aot
+def test_level_kernels_agree():
+    """Transform-aware builds through the ahead-of-time level kernels (distinct rows, smallest
+    images) equal those through numba's JIT of search.level_kernels, array for array."""
+    import search.compiled
+    from tsvdag import build_dag
+
+    v, f = make_scene("primitives")
+    bricks = voxelize_mesh(v, f, 64)
+    got = {m: build_dag(bricks, m) for m in ("S", "SA", "A")}
+    loader = search.compiled._loader
+    search.compiled.use_loader(None)
+    try:
+        want = {m: build_dag(bricks, m) for m in got}
+    finally:
+        search.compiled.use_loader(loader)
+    for m, a in got.items():
+        b = want[m]
+        for x, y in zip(a.child_item + a.child_transform, b.child_item + b.child_transform, strict=True):
+            assert np.array_equal(x, y), m
+        assert np.array_equal(a.leaves, b.leaves), m

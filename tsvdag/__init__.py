@@ -23,6 +23,8 @@ True
 
 from importlib import import_module
 
+import search.compiled
+
 # Each public name and the module that defines it. Names load on first use, so that a command
 # pays only for what it touches: `tsvdag build x.svo` never imports numba (the voxelizer's JIT),
 # dask or trimesh, and only query/render import JAX (~0.5 s).
@@ -69,6 +71,16 @@ _HOMES = {
 
 __all__ = sorted(_HOMES)
 __version__ = "0.1.0"
+
+
+def _search_kernel(name: str):
+    """The search's compiled kernels, from this library's ahead-of-time build (:mod:`tsvdag.kernels`)."""
+    from tsvdag.kernels import kernel
+
+    return kernel(name)
+
+
+search.compiled.use_loader(_search_kernel)
 
 
 def __getattr__(name: str):

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from search.bytes import byte_table
-from tsvdag.dag import EMPTY
+from tsvdag.kernels import kernel
 
 
 def canonical_leaf_bytes(group, leaves: np.ndarray) -> np.ndarray:
@@ -27,32 +27,19 @@ def canonical_leaf_bytes(group, leaves: np.ndarray) -> np.ndarray:
     return byte_table(group).canonical.astype(np.uint64)[octants.astype(np.intp)]
 
 
-def _hash_combine_rows(values: np.ndarray) -> np.ndarray:
-    """boost-style ``hash_combine`` over each row (std::hash of an integer is the integer):
-    uint64 (n, k) -> uint64 (n,), wrapping arithmetic as size_t does."""
-    u = np.uint64
-    seed = np.zeros(values.shape[0], u)
-    with np.errstate(over="ignore"):
-        for j in range(values.shape[1]):
-            seed ^= values[:, j] + u(0x9E3779B9) + (seed << u(6)) + (seed >> u(2))
-    return seed
-
-
-SEED_ROWS = 1 << 20  # items hashed at once (their sorted pointers are 64 bytes each)
+SEED_ROWS = 1 << 20  # items hashed at once (their pointers as int64: 64 bytes each)
 
 
 def _seeds(rows: np.ndarray, handle: np.ndarray | None) -> np.ndarray:
-    """The hash of each item's sorted child pointers, uint64 (n,): ``rows`` are the leaves'
-    canonical bytes (``handle`` None) or int32 child items numbered by ``handle``."""
+    """The boost-style hash of each item's sorted child pointers, uint64 (n,) (std::hash of an
+    integer is the integer): ``rows`` are the leaves' canonical bytes (``handle`` None) or
+    int32 child items numbered by ``handle`` (EMPTY as the authors' 0xFFFFFFFF)."""
     seeds = np.empty(rows.shape[0], np.uint64)
-    padded = None if handle is None else np.append(handle, 0)  # a level with no items still has empty children above it
+    mapped = handle is not None
+    handle = np.zeros(0, np.int64) if handle is None else np.ascontiguousarray(handle, np.int64)
+    hash_rows = kernel("sorted_row_seeds")
     for a in range(0, rows.shape[0], SEED_ROWS):
-        r = rows[a : a + SEED_ROWS]
-        if padded is None:
-            ptr = r.astype(np.uint64)
-        else:
-            ptr = np.where(r == EMPTY, np.uint64(0xFFFFFFFF), padded[np.where(r == EMPTY, -1, r)].astype(np.uint64))
-        seeds[a : a + SEED_ROWS] = _hash_combine_rows(np.sort(ptr, axis=1))
+        seeds[a : a + SEED_ROWS] = hash_rows(np.ascontiguousarray(rows[a : a + SEED_ROWS], np.int64), handle, mapped)
     return seeds
 
 
@@ -82,8 +69,10 @@ def level_orders(
             order = np.arange(rows.shape[0])
         else:
             seeds = _seeds(rows, None if li == 0 else handle)
-            source = source_index[li] if source_index is not None else np.arange(rows.shape[0])
-            order = np.lexsort((source, seeds))
+            if source_index is None:  # (hash, input index) order: the index is the position
+                order = np.argsort(seeds, kind="stable")
+            else:
+                order = np.lexsort((source_index[li], seeds))
         handle = np.empty(order.shape[0], np.int64)
         handle[order] = np.arange(order.shape[0])
         orders.append(order)

@@ -24,9 +24,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from search.distinct_rows import distinct_rows
+from search.distinct_rows import distinct_rows, sorted_distinct
 from tsvdag.bricks import Bricks, check_resolution, root_level
 from tsvdag.errors import TsvdagInputError
+from tsvdag.kernels import kernel
 
 EMPTY = -1  # child index of an empty octant
 
@@ -163,10 +164,13 @@ def build_levels(
             return SVDAG(resolution, np.zeros(1, np.uint64), ()), none
         return SVDAG(resolution, np.zeros(0, np.uint64), nodes + (np.full((1, 8), EMPTY, np.int32),)), none
     with level_bar(progress, top - 1, "build svdag") as bar:
-        leaves, ids = np.unique(bricks.masks, return_inverse=True)
-        ids = ids.astype(np.int32).ravel()
         class_times = None
-        if times is not None:
+        if times is None:
+            leaves, ids = np.unique(bricks.masks, return_inverse=True)
+            ids = ids.astype(np.int32).ravel()
+        else:  # numbered again by first touch: any numbering of the classes will do
+            first, ids = distinct_rows(bricks.masks[:, None])
+            leaves = bricks.masks[first]
             order, cls = by_first_touch(ids, times, leaves.shape[0])
             leaves, ids, class_times = leaves[order], renumber(ids, order), [cls]
         bar.update()
@@ -212,16 +216,9 @@ def group_min(times: np.ndarray, starts: np.ndarray) -> np.ndarray:
 
 
 def class_min(classes: np.ndarray, times: np.ndarray, n: int) -> np.ndarray:
-    """The earliest time (uint64 (n, 2), lexicographic) of each class 0..n-1 (every class
-    occurs): the least first word of each class, then the least second word among the rows
-    holding it, as two scattered minima (no sort, no reordered copy of ``times``)."""
-    top = np.iinfo(np.uint64).max
-    major = np.full(n, top, np.uint64)
-    np.minimum.at(major, classes, times[:, 0])
-    at_major = times[:, 0] == major[classes]
-    minor = np.full(n, top, np.uint64)
-    np.minimum.at(minor, classes[at_major], times[at_major, 1])
-    return np.stack([major, minor], axis=1)
+    """The earliest time (uint64 (n, 2), lexicographic) of each class 0..n-1 of int32 (k,)
+    ``classes`` (every class occurs), in one pass (:func:`tsvdag.order_kernels.class_min`)."""
+    return kernel("class_min")(np.ascontiguousarray(classes, np.int32), np.ascontiguousarray(times, np.uint64), n)
 
 
 def by_first_touch(ids: np.ndarray, times: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +258,7 @@ def is_reduced(dag: SVDAG) -> bool:
     (Bottom up, distinct rows of distinct children are distinct subtrees.) An ``.svo`` file of
     the authors' tools is; then its counts are the SVDAG's without building it again."""
     leaves = dag.leaves
-    if leaves.shape[0] == 0 or not np.all(leaves) or np.unique(leaves).shape[0] != leaves.shape[0]:
+    if leaves.shape[0] == 0 or not np.all(leaves) or sorted_distinct(leaves).shape[0] != leaves.shape[0]:
         return False
     below = leaves.shape[0]
     for rows in dag.nodes:

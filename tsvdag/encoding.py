@@ -43,6 +43,7 @@ import numpy as np
 
 from groups import PermutationGroup, named_group
 from search.bytes import byte_table
+from search.distinct_rows import sorted_distinct
 from tsvdag.construction_order import level_orders
 from tsvdag.dag import EMPTY, SVDAG, level_bar, require_3d
 from tsvdag.errors import TsvdagInputError
@@ -571,7 +572,7 @@ def _blocks(first: np.ndarray) -> list[tuple[int, int]]:
     the whole level is made. first: int64 (n + 1,) (:class:`_LevelPointers`)."""
     n, k = first.shape[0] - 1, int(first[-1])
     holding = np.searchsorted(first, np.arange(0, k, EMIT_POINTERS), side="right") - 1  # every E-th pointer's node
-    bounds = np.unique(np.r_[0, holding, n]).tolist() if n else []
+    bounds = sorted_distinct(np.r_[0, holding, n]).tolist() if n else []
     return list(zip(bounds[:-1], bounds[1:], strict=True))
 
 

@@ -42,10 +42,18 @@ KERNELS = {
         "i8(i8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1])",
     ),
     "std_sort": ("tsvdag._stdsort", "void(i8[::1], i8[::1], i8)"),
+    "class_min": ("tsvdag.order_kernels", "u8[:, ::1](i4[::1], u8[:, ::1], i8)"),
+    "sorted_row_seeds": ("tsvdag.order_kernels", "u8[::1](i8[:, ::1], i8[::1], b1)"),
     "emit_symvox": (
         "tsvdag.symvox_kernel",
         "UniTuple(i8, 2)(f8[:, :, ::1], i8[::1], f8[:, ::1], f8[::1], i8, i8, i8[::1], i8, "
         "u8[::1], u8[::1], u8[::1], u8[::1])",
+    ),
+    "distinct_rows": ("search.level_kernels", "Tuple((i8[::1], i4[::1]))(u8[:, ::1])"),
+    "smallest_images": (
+        "search.level_kernels",
+        "void(u1[::1], i8[::1], i8[::1], i8[::1], i8[::1], i8[::1], i4[::1], i4[::1], i8[::1], i8[::1], i4[::1], "
+        "i4[::1], i8[::1], i8[:, ::1], i4[::1], u1[:, ::1])",
     ),
     "item_stats": (_SEARCH, "Tuple((i4[::1], u1[:, ::1], u1[:, ::1]))(u8[:, ::1], i8[:, ::1])"),
     "best_verified": (
@@ -68,9 +76,10 @@ for _tag, _e in _ENTRIES.items():
 # every file whose text the kernels are compiled from, from the project root (the tables they
 # read as constants included)
 SOURCES = (
-    "tsvdag/voxel_kernel.py", "tsvdag/symvox_kernel.py", "tsvdag/_stdsort.py", "tsvdag/triangle_table.py",
-    "tsvdag/kernels.py",
-    "search/window_hash.py", "search/window_keys.py", "search/cube_maps.py", "groups/_cube.py",
+    "tsvdag/voxel_kernel.py", "tsvdag/symvox_kernel.py", "tsvdag/_stdsort.py", "tsvdag/order_kernels.py",
+    "tsvdag/triangle_table.py", "tsvdag/kernels.py",
+    "search/level_kernels.py", "search/window_hash.py", "search/window_keys.py", "search/cube_maps.py",
+    "groups/_cube.py",
 )  # fmt: skip
 EXTENSION = "tsvdag._kernels"
 

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from search.distinct_rows import sorted_distinct
 from tsvdag import morton
 from tsvdag.bricks import Bricks, check_resolution, root_level
 from tsvdag.dag import SVDAG, build_svdag, expand, is_reduced, level_bar, tree_counts
@@ -389,7 +390,7 @@ def _svo_levels(resolution: int, size: int, summaries: list[dict]) -> list[int]:
     keys = np.array([s["index"] for s in summaries if s["bricks"]], np.uint64)
     above = []
     for _ in range(t, top):
-        keys = np.unique(keys >> np.uint64(3))
+        keys = sorted_distinct(keys >> np.uint64(3))
         above.append(int(keys.shape[0]))
     counts = [int(c) for c in within] + above
     return counts if summaries else svo_level_counts(Bricks(resolution, np.zeros(0, np.uint64), np.zeros(0, np.uint64)))

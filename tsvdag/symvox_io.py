@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from search.distinct_rows import sorted_distinct
 from tsvdag.bricks import check_resolution
 from tsvdag.dag import EMPTY, SVDAG
 from tsvdag.errors import TsvdagInputError
@@ -76,7 +77,7 @@ def read_symvox_svdag(path: str | Path) -> SVDAG:
         ours = np.full_like(child, -1)
         ours[:, _OURS] = child
         rows.append(ours)
-        offsets.append(np.unique(used))
+        offsets.append(sorted_distinct(used))
 
     leaf_words = data[offsets[-1]] & 0xFF
     if (leaf_words == 0).any():

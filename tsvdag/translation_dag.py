@@ -24,6 +24,7 @@ import numpy as np
 
 from groups import named_group
 from search.cube_maps import transform_grids
+from search.distinct_rows import sorted_distinct
 from search.stabilizers import Stabilizers
 from search.window_keys import morton_coords
 from tsvdag.bricks import Bricks
@@ -123,9 +124,9 @@ def build_translation_dag(
     try:
         for level in range(n_t, 1, -1):
             rows = svdag.nodes[level + 1 - 3][kept]
-            items = np.unique(rows[rows != EMPTY])
+            items = sorted_distinct(rows[rows != EMPTY])
             parents = level_parents(item_masks(svdag, level, items), level, group.ids, options, runner)
-            kept_local = np.unique(parents.index)  # U, ascending original index
+            kept_local = sorted_distinct(parents.index)  # U, ascending original index
             # a kept item is its own pointer (identity, no offset), as in the authors' tools
             own = np.zeros(items.size, bool)
             own[kept_local] = True
@@ -181,7 +182,7 @@ def translate_grids(grids: np.ndarray, tid: np.ndarray, t: np.ndarray) -> np.nda
     int (m, 3): voxels shifted out of the cell are dropped. Returns bool (m, r, r, r)."""
     m, r = grids.shape[0], grids.shape[1]
     out = np.empty_like(grids)
-    for w in np.unique(tid):
+    for w in sorted_distinct(tid):
         sel = np.flatnonzero(tid == w)
         out[sel] = transform_grids(grids[sel], int(w))
     src = np.arange(r)[None, :] - np.asarray(t, np.int64)[:, None, :].transpose(0, 2, 1)  # (m, 3, r)

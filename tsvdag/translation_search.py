@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from search import parent_search as ps
+from search.distinct_rows import sorted_distinct
 from tsvdag import kernels
 from tsvdag.dag import level_bar
 from tsvdag.engine import ADDRESSES, Engine, machine_memory
@@ -176,7 +177,7 @@ def level_parents(items: np.ndarray, level: int, cube_ids: np.ndarray, options: 
         _save_npz(folder / "result.npz", fingerprint=fingerprint, best=state.best)
         (folder / "state.npz").unlink(missing_ok=True)
     parents = ps.parents_from_state(state, order, level)
-    kept = int(np.unique(parents.index).size)
+    kept = int(sorted_distinct(parents.index).size)
     seconds = time.perf_counter() - t_start
     options.report.append(
         {"level": level, "items": n, "kept": kept, "seconds": seconds, "shards": len(cuts), "transforms": per,

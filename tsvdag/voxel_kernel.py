@@ -22,6 +22,7 @@ from numba import njit
 from tsvdag.triangle_table import D1, D2, EDGES, HAS_PLANE, NRM
 
 MAX_DEPTHS = 6  # candidates per column: at most 5 (|spread| <= 1, margin <= 0.25), one spare
+_MIX = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing of brick keys: the top bits pick a slot
 
 _EPS = np.float32(1e-6)  # the authors' loop-bound epsilon
 
@@ -85,11 +86,21 @@ def emit_voxels(
     keep; size: the tile's width (sets the candidate margin); start: int64 (2,) (triangle,
     column) to resume at. Writes up to len(keys) entries: brick key (Morton), mask of the voxels
     set in the brick, their first touch (major = tile << 40 | face, minor = z << 32 | y << 16 |
-    x, tile coordinates); voxels of one brick that follow each other share an entry, others may
-    repeat a brick. Returns (entries written, triangle, column) where the next call resumes; the
-    triangle is T when every triangle is done.
+    x, tile coordinates), one entry per brick in the call (not sorted). Returns (entries
+    written, triangle, column) where the next call resumes; the triangle is T when every
+    triangle is done.
+
+    A call writes each brick once: a hash table of the call's entries (2^k >= 2·capacity slots)
+    finds the entry a voxel's brick already has, so the caller sorts distinct bricks only, not
+    one entry per run of voxels (bunny 2048³: 0.9 M entries instead of 4.7 M).
     """
     capacity = keys.shape[0]
+    bits = 1
+    while (1 << bits) < 2 * capacity:
+        bits += 1
+    slots = np.full(1 << bits, -1, np.int64)
+    slot_mask = np.uint64((1 << bits) - 1)
+    shift = np.uint64(64 - bits)
     n_out = 0
     margin = 0.05 + 1e-5 * size
     tile_major = np.uint64(tile) << np.uint64(40)
@@ -112,23 +123,28 @@ def emit_voxels(
         offset = (n0 * np.float64(v[t, 0, 0]) + n1 * np.float64(v[t, 0, 1])) + n2 * np.float64(v[t, 0, 2])
         spread = 0.5 * (abs(n_a1) + abs(n_a2)) / abs(n_ax) if conservative else 0.0
         major_t = tile_major | np.uint64(faces[t])
+        # the columns row by row (u fastest): a division per column costs ~1/4 of the voxelizer
+        u, w = (u0 + col0 % nu, w0 + col0 // nu) if col0 < ncols else (u0, w0)
         for c in range(col0, ncols):
             if n_out + MAX_DEPTHS > capacity:
                 return n_out, t, c
-            u = u0 + c % nu
-            w = w0 + c // nu
-            if not _edges(table, t, axis, np.float32(u), np.float32(w)):
+            cu, cw = u, w
+            u += 1
+            if u > u1:
+                u, w = u0, w + 1
+            u_f, w_f = np.float32(cu), np.float32(cw)
+            if not _edges(table, t, axis, u_f, w_f):
                 continue
-            depth = ((offset - n_a1 * (u + 0.5)) - n_a2 * (w + 0.5)) / n_ax
+            depth = ((offset - n_a1 * (cu + 0.5)) - n_a2 * (cw + 0.5)) / n_ax
             first = max(math.ceil(((depth - spread) - 1.0) - margin), d_first)
             last = min(math.floor((depth + spread) + margin), d_last)
             for d in range(first, last + 1):
                 if axis == 0:
-                    x, y, z = d, u, w
+                    x, y, z = d, cu, cw
                 elif axis == 1:
-                    x, y, z = w, d, u
+                    x, y, z = cw, d, cu
                 else:
-                    x, y, z = u, w, d
+                    x, y, z = cu, cw, d
                 px, py, pz = np.float32(x), np.float32(y), np.float32(z)
                 dot = (table[t, NRM] * px + table[t, NRM + 1] * py) + table[t, NRM + 2] * pz
                 if not (dot + table[t, D1]) * (dot + table[t, D2]) <= 0:
@@ -146,13 +162,20 @@ def emit_voxels(
                 bit = (gx & 1) | ((gy & 1) << 1) | ((gz & 1) << 2) | ((gx & 2) << 2) | ((gy & 2) << 3) | ((gz & 2) << 4)
                 mask = np.uint64(1) << np.uint64(bit)
                 time = (np.uint64(z) << np.uint64(32)) | (np.uint64(y) << np.uint64(16)) | np.uint64(x)
-                if n_out and keys[n_out - 1] == key:  # neighbours share a brick: merge them here
-                    masks[n_out - 1] |= mask
-                    if major_t < major[n_out - 1] or (major_t == major[n_out - 1] and time < minor[n_out - 1]):
-                        major[n_out - 1], minor[n_out - 1] = major_t, time
-                    continue
-                keys[n_out], masks[n_out], major[n_out], minor[n_out] = key, mask, major_t, time
-                n_out += 1
+                e = n_out - 1  # neighbours share a brick, so the last entry is the likeliest
+                if not (n_out and keys[e] == key):
+                    s = (key * _MIX) >> shift
+                    while slots[s] >= 0 and keys[slots[s]] != key:
+                        s = (s + np.uint64(1)) & slot_mask
+                    e = slots[s]
+                    if e < 0:
+                        slots[s] = n_out
+                        keys[n_out], masks[n_out], major[n_out], minor[n_out] = key, mask, major_t, time
+                        n_out += 1
+                        continue
+                masks[e] |= mask
+                if major_t < major[e] or (major_t == major[e] and time < minor[e]):
+                    major[e], minor[e] = major_t, time
         col0 = 0
     return n_out, table.shape[0], 0
 
