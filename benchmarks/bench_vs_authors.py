@@ -14,7 +14,8 @@ the code of that git revision (checked out into a temporary worktree and run by 
 environment's Python). Runs are interleaved (each repeat runs every row's tools in a rotating
 order) and the medians reported. The per-level item counts and the 16-bit base size are checked
 equal between our run and theirs in every row (an error aborts the run), and equal to the
-baseline's.
+baseline's. Our trees run with their bytecode compiled first, as an installed copy has it
+(``pip install`` compiles it; an environment's ``PYTHONDONTWRITEBYTECODE`` is dropped for them).
 
 A mesh job of the authors is two processes, their voxelizer writing an ``.svo`` and
 ``svdag_encoding`` reading it: its time is the sum, its memory the larger of the two.
@@ -177,6 +178,11 @@ class Ours:
     def __init__(self, tree: Path, work: Path, label: str):
         self.tree, self.work, self.label = tree, work, label
         self.env = dict(os.environ, PYTHONPATH=str(tree))  # the tree's packages before the installed ones
+        # as an installed copy runs: pip compiles the bytecode at install (and a checkout writes it
+        # on its first run), so a cold command loads it instead of compiling the sources
+        self.env.pop("PYTHONDONTWRITEBYTECODE", None)
+        packages = [str(tree / p) for p in ("groups", "search", "tsvdag", "render", "tsvdag_cli")]
+        subprocess.run([sys.executable, "-m", "compileall", "-q", *packages], check=True, capture_output=True)
 
     def command(self, row: Row, stats: Path) -> list[str]:
         source = REFERENCE / row.source if row.source.endswith(".svo") else MESHES[row.source]
@@ -216,12 +222,12 @@ def check_equal(row: Row, runs: dict) -> None:
             raise SystemExit(f"{row.name}: {tool} base bytes {got['base_bytes']} != ours {ours['base_bytes']}")
 
 
-def floor_runs(repeats: int, work: Path) -> dict:
+def floor_runs(repeats: int, work: Path, env: dict) -> dict:
     out = {}
     exe = shutil.which("tsvdag")
     for name, cmd in FLOOR.items():
         cmd = cmd or [exe, "--help"]
-        runs = [measure(cmd, work) for _ in range(repeats)]
+        runs = [measure(cmd, work, env) for _ in range(repeats)]
         out[name] = {
             "wall_s": statistics.median(r["wall_s"] for r in runs),
             "peak_mib": max(r["peak_mib"] for r in runs),
@@ -307,7 +313,7 @@ def main() -> None:
                         took = f"{last['wall_s']:.2f} s, {last['peak_mib']:.0f} MiB"
                         print(f"[{repeat + 1}/{args.repeats}] {row.name}: {name} {took}", flush=True)
                     check_equal(row, row.runs)
-            floor = floor_runs(args.repeats, work)
+            floor = floor_runs(args.repeats, work, tools["ours"].env)
         finally:
             if args.baseline and not args.work:
                 subprocess.run(

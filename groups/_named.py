@@ -112,11 +112,14 @@ def _subgroups_of(parent: PermutationGroup):
 
 def as_group(value, n: int = 8) -> PermutationGroup:
     """A group from what a Python caller may pass as ``group=``: a :class:`PermutationGroup`, a
-    name (:func:`named_group`), or the group's elements (ids or permutation rows, as
-    ``--group-elements``; checked by :meth:`PermutationGroup.from_elements`, with its message)."""
+    name (:func:`named_group`), or the group's elements (ids or permutation rows, as a list or
+    as ``--group-elements`` writes them, ``"0;1;8"``; checked by
+    :meth:`PermutationGroup.from_elements`, with its message)."""
     if isinstance(value, PermutationGroup):
         return value
     if isinstance(value, str):
+        if re.fullmatch(r"[\d\s,;]+", value):  # no group name is digits alone
+            return PermutationGroup.from_elements(parse_elements(value, n), n=n, name="custom")
         return named_group(value)
     if isinstance(value, (list, tuple, np.ndarray)):
         return PermutationGroup.from_elements(value, n=n, name="custom")

@@ -81,6 +81,10 @@ def test_a_list_as_group_gives_the_cli_error(capsys):
     assert main(["build", "scene:gyroid", "--resolution", "16", "--method", "group", "--group-elements", "0;1;2"]) == 2
     assert capsys.readouterr().err.strip() == f"error: {python_error.value}"
     assert build_dag(bricks, group=[0, 1]).group == named_group("SA:2.0")  # a list that is a group builds
+    assert build_dag(bricks, group="0;1").group == named_group("SA:2.0")  # the command line's syntax too
+    with pytest.raises(GroupError) as text_error:
+        build_dag(bricks, group="0;1;2")
+    assert str(text_error.value) == str(python_error.value)
     with pytest.raises(TsvdagInputError, match="group= takes a PermutationGroup"):
         build_dag(bricks, group=3.5)
 

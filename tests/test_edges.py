@@ -72,3 +72,20 @@ def test_the_command_line_refuses_before_working(tmp_path, capsys):
     with pytest.raises(SystemExit):  # argparse: usage and one error line
         main(job + ["--scheduler", "foo"])
     assert "unknown scheduler 'foo'" in capsys.readouterr().err
+
+
+def test_an_out_file_that_cannot_hold_the_method_is_refused_before_the_build(tmp_path, capsys, monkeypatch):
+    import tsvdag_cli.main as cli
+
+    def build(*args):
+        raise AssertionError("the build started")
+
+    monkeypatch.setattr(cli, "_load_and_build", build)
+    for extra in (["--method", "SA"], ["--group-elements", "0;1"]):
+        assert (
+            main(["build", "scene:gyroid", "--resolution", "64", "--quiet", "--out", str(tmp_path / "x.svo"), *extra])
+            == 2
+        )
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "--out writes .svo files, which hold plain SVDAGs" in err, err
+    assert not (tmp_path / "x.svo").exists()

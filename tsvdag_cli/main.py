@@ -296,9 +296,7 @@ def _build(args, check: bool) -> tuple[dict, bool]:
         stats["translation_levels"] = args.translation_report
     stats["peak_rss_mb"] = max(peak_rss_mb(), tb.peak_rss_mb)
     stats["process_peak_rss_mb"] = tb.process_peaks_mb
-    if getattr(args, "out", None):
-        if structure is not svdag:
-            raise TsvdagInputError("--out writes .svo files, which hold plain SVDAGs: use --method svdag")
+    if getattr(args, "out", None):  # (a plain SVDAG: :func:`_check_outputs` refused the others)
         from tsvdag.svo_io import write_svo
 
         write_svo(svdag, args.out)
@@ -502,6 +500,10 @@ def _query(args) -> int:
 def _check_outputs(args) -> None:
     """Every file and folder a command will write can be written, before any work starts (a
     wrong --out at 65536³ would otherwise cost the hours of the build before it failed)."""
+    if args.command == "build" and getattr(args, "out", None):
+        groups = ("group_generators", "group_elements", "group_name")
+        if args.method != "svdag" or any(getattr(args, k, None) for k in groups):
+            raise TsvdagInputError("--out writes .svo files, which hold plain SVDAGs: use --method svdag")
     for flag in ("out", "stats", "work_dir"):
         value = getattr(args, flag, None)
         if value is None:
