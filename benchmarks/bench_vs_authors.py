@@ -39,7 +39,6 @@ import argparse
 import json
 import os
 import re
-import shutil
 import statistics
 import subprocess
 import sys
@@ -93,7 +92,10 @@ ROWS = [
     Row("S+A from bunny_1024.svo", "bunny_1024.svo", 1024, "SA", bounded=False),
 ]
 AUTHORS = ("authors", "authors-portable")  # their tools as their flags build them, and with portable Morton codes
-FLOOR = {"python -c 'import tsvdag'": [sys.executable, "-c", "import tsvdag"], "tsvdag --help": None}
+FLOOR = {
+    "python -c 'import tsvdag'": [sys.executable, "-c", "import tsvdag"],
+    "tsvdag --help": [sys.executable, "-m", "tsvdag_cli.main", "--help"],  # as our rows start it
+}
 
 
 def measure(cmd: list[str], cwd: Path, env: dict | None = None, log: Path | None = None) -> dict:
@@ -224,9 +226,7 @@ def check_equal(row: Row, runs: dict) -> None:
 
 def floor_runs(repeats: int, work: Path, env: dict) -> dict:
     out = {}
-    exe = shutil.which("tsvdag")
     for name, cmd in FLOOR.items():
-        cmd = cmd or [exe, "--help"]
         runs = [measure(cmd, work, env) for _ in range(repeats)]
         out[name] = {
             "wall_s": statistics.median(r["wall_s"] for r in runs),

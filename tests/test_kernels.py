@@ -173,7 +173,7 @@ def test_index_kernels_agree_for_both_entry_types(tag):
     assert outs[0] == outs[1] and outs[0][0] > 0
 
 
-def test_order_kernels_against_numpy():
+def test_build_kernels_against_numpy():
     """class_min: the lexicographically least (major, minor) per class; sorted_row_seeds:
     boost's hash_combine over each row sorted, with empty children as 0xFFFFFFFF (also where
     the child level is empty)."""
@@ -229,3 +229,26 @@ def test_level_kernels_agree():
         for x, y in zip(a.child_item + a.child_transform, b.child_item + b.child_transform, strict=True):
             assert np.array_equal(x, y), m
         assert np.array_equal(a.leaves, b.leaves), m
+
+
+def test_parent_rows_against_numpy():
+    """Parents of sorted child keys: their keys, rows of child items by slot, and the least
+    child time, lexicographic, for octants and quadrants."""
+    from tsvdag.dag import group_children
+
+    rng = np.random.default_rng(9)
+    for slot_bits in (3, 2):
+        keys = np.unique(rng.integers(0, 1 << 14, 3000).astype(np.uint64))
+        ids = rng.integers(0, 500, keys.shape[0]).astype(np.int32)
+        times = np.stack([rng.integers(0, 3, keys.shape[0]), rng.integers(0, 1 << 40, keys.shape[0])], axis=1)
+        times = times.astype(np.uint64)
+        parent, rows, t = group_children(keys, ids, slot_bits, times)
+        want_parent = np.unique(keys >> np.uint64(slot_bits))
+        assert np.array_equal(parent, want_parent)
+        at = np.searchsorted(want_parent, keys >> np.uint64(slot_bits))
+        want_rows = np.full((want_parent.shape[0], 1 << slot_bits), -1, np.int32)
+        want_rows[at, (keys & np.uint64((1 << slot_bits) - 1)).astype(np.int64)] = ids
+        assert np.array_equal(rows, want_rows)
+        for p in rng.choice(want_parent.shape[0], 40, replace=False):
+            assert tuple(t[p]) == min(map(tuple, times[at == p]))
+        assert group_children(keys, ids, slot_bits)[2] is None

@@ -136,10 +136,15 @@ def test_tile_origins_are_in_morton_order():
         tile_origins(64, 128)
 
 
-def test_faces_near_boxes_matches_the_direct_test():
+@pytest.mark.parametrize("direct_boxes", [0, 16])
+def test_faces_near_boxes_matches_the_direct_test(monkeypatch, direct_boxes):
+    """Binned (no box tested directly) and, for few boxes, direct: the same faces."""
+    from tsvdag import voxelize
+
+    monkeypatch.setattr(voxelize, "DIRECT_BOXES", direct_boxes)
     g, f, _ = _reference("primitives", 64, 6)
     lo, hi = g[f].min(axis=1), g[f].max(axis=1)
-    for size in (4, 16, 64):
+    for size in (4, 16, 32, 64):
         origins = tile_origins(64, size)
         near = faces_near_boxes(g, f, origins, size)
         assert len(near) == len(origins)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from search.bytes import byte_table
+from tsvdag.dag import lexicographic_order
 from tsvdag.kernels import kernel
 
 
@@ -69,10 +70,8 @@ def level_orders(
             order = np.arange(rows.shape[0])
         else:
             seeds = _seeds(rows, None if li == 0 else handle)
-            if source_index is None:  # (hash, input index) order: the index is the position
-                order = np.argsort(seeds, kind="stable")
-            else:
-                order = np.lexsort((source_index[li], seeds))
+            # (hash, input index) order; without source_index the index is the position
+            order = lexicographic_order(seeds) if source_index is None else lexicographic_order(source_index[li], seeds)
         handle = np.empty(order.shape[0], np.int64)
         handle[order] = np.arange(order.shape[0])
         orders.append(order)

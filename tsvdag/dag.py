@@ -76,28 +76,27 @@ def unique_rows(rows: np.ndarray, any_order: bool = False) -> tuple[np.ndarray, 
     return uniq.view(np.int32).reshape(-1, rows.shape[1]), inverse.astype(np.int32).ravel()
 
 
-def group_children(keys: np.ndarray, ids: np.ndarray, slot_bits: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Gather sorted child items into parent rows.
+def group_children(
+    keys: np.ndarray, ids: np.ndarray, slot_bits: int = 3, times: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Gather sorted child items into parent rows (:func:`tsvdag.build_kernels.parent_rows`).
 
     Args:
         keys: uint64 (n,), strictly increasing Morton keys of the children at level L.
         ids: int32 (n,), the item index of each child.
         slot_bits: key bits per level, 3 for octants (8 children), 2 for quadrants (4, in 2D).
+        times: uint64 (n, 2), the children's first touches (lexicographic), or None.
     Returns:
         parent_keys: uint64 (m,), increasing keys of the parents (key >> slot_bits).
         rows: int32 (m, 2^slot_bits), child ids in slot order, EMPTY where absent.
+        parent_times: uint64 (m, 2), the earliest child's time (a node is touched with its
+        first voxel), or None.
     """
-    parent = keys >> np.uint64(slot_bits)
-    new = np.empty(parent.shape[0], bool)
-    new[:1] = True
-    np.not_equal(parent[1:], parent[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    new[:1] = False
-    parent_index = np.cumsum(new, dtype=np.int32)  # int32 like the ids: half the memory of int64
-    del new
-    rows = np.full((starts.shape[0], 1 << slot_bits), EMPTY, dtype=np.int32)
-    rows[parent_index, (keys & np.uint64((1 << slot_bits) - 1)).astype(np.uint8)] = ids
-    return parent[starts], rows
+    t = np.zeros((0, 2), np.uint64) if times is None else np.ascontiguousarray(times, np.uint64)
+    parent, rows, parent_times = kernel("parent_rows")(
+        np.ascontiguousarray(keys, np.uint64), np.ascontiguousarray(ids, np.int32), t, slot_bits
+    )
+    return parent, rows, None if times is None else parent_times
 
 
 def level_bar(enabled: bool, total: float, desc: str, unit: str = "level", **options):
@@ -185,9 +184,7 @@ def build_above(keys: np.ndarray, ids: np.ndarray, times: np.ndarray | None, cou
     order) and, with ``times``, each level's class times (else None)."""
     levels, class_times = [], []
     for _ in range(count):
-        if times is not None:
-            times = group_min(times, parent_starts(keys))  # a node is touched with its first voxel
-        keys, rows = group_children(keys, ids)
+        keys, rows, times = group_children(keys, ids, times=times)
         uniq, ids = unique_rows(rows, any_order=times is not None)
         if times is not None:
             order, cls = by_first_touch(ids, times, uniq.shape[0])
@@ -199,25 +196,9 @@ def build_above(keys: np.ndarray, ids: np.ndarray, times: np.ndarray | None, cou
     return levels, None if times is None else class_times
 
 
-def parent_starts(keys: np.ndarray) -> np.ndarray:
-    """Start of each run of equal parents (key >> 3) in sorted child keys, int64 (m,)."""
-    parent = keys >> np.uint64(3)
-    return np.flatnonzero(np.r_[True, parent[1:] != parent[:-1]])
-
-
-def group_min(times: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    """The earliest of each run of ``times`` (uint64 (n, 2), lexicographic) starting at
-    ``starts``: uint64 (m, 2). Two reductions, no sort: the least first word of each run, then
-    the least second word among the rows holding it."""
-    major = np.minimum.reduceat(times[:, 0], starts)
-    lengths = np.diff(np.r_[starts, times.shape[0]])
-    minor = np.where(times[:, 0] == np.repeat(major, lengths), times[:, 1], np.iinfo(np.uint64).max)
-    return np.stack([major, np.minimum.reduceat(minor, starts)], axis=1)
-
-
 def class_min(classes: np.ndarray, times: np.ndarray, n: int) -> np.ndarray:
     """The earliest time (uint64 (n, 2), lexicographic) of each class 0..n-1 of int32 (k,)
-    ``classes`` (every class occurs), in one pass (:func:`tsvdag.order_kernels.class_min`)."""
+    ``classes`` (every class occurs), in one pass (:func:`tsvdag.build_kernels.class_min`)."""
     return kernel("class_min")(np.ascontiguousarray(classes, np.int32), np.ascontiguousarray(times, np.uint64), n)
 
 
@@ -225,8 +206,17 @@ def by_first_touch(ids: np.ndarray, times: np.ndarray, n: int) -> tuple[np.ndarr
     """Classes ``ids`` (n classes) ordered by their earliest occurrence: (old class of each new
     position int64 (n,), the class times in the new order uint64 (n, 2))."""
     cls = class_min(ids, times, n)
-    order = np.lexsort((cls[:, 1], cls[:, 0]))
+    order = lexicographic_order(cls[:, 1], cls[:, 0])
     return order, cls[order]
+
+
+def lexicographic_order(*keys: np.ndarray) -> np.ndarray:
+    """``np.lexsort(keys)`` for non-negative integer keys (the last one primary), int64 (n,):
+    one stable radix sort per key (:func:`tsvdag.build_kernels.radix_order`)."""
+    order = np.arange(keys[0].shape[0], dtype=np.int64)
+    for k in keys:
+        order = kernel("radix_order")(np.ascontiguousarray(k, np.uint64), order)
+    return order
 
 
 def renumber(ids: np.ndarray, order: np.ndarray) -> np.ndarray:

@@ -42,8 +42,13 @@ KERNELS = {
         "i8(i8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1], u8[::1])",
     ),
     "std_sort": ("tsvdag._stdsort", "void(i8[::1], i8[::1], i8)"),
-    "class_min": ("tsvdag.order_kernels", "u8[:, ::1](i4[::1], u8[:, ::1], i8)"),
-    "sorted_row_seeds": ("tsvdag.order_kernels", "u8[::1](i8[:, ::1], i8[::1], b1)"),
+    "class_min": ("tsvdag.build_kernels", "u8[:, ::1](i4[::1], u8[:, ::1], i8)"),
+    "sorted_row_seeds": ("tsvdag.build_kernels", "u8[::1](i8[:, ::1], i8[::1], b1)"),
+    "radix_order": ("tsvdag.build_kernels", "i8[::1](u8[::1], i8[::1])"),
+    "parent_rows": (
+        "tsvdag.build_kernels",
+        "Tuple((u8[::1], i4[:, ::1], u8[:, ::1]))(u8[::1], i4[::1], u8[:, ::1], i8)",
+    ),
     "emit_symvox": (
         "tsvdag.symvox_kernel",
         "UniTuple(i8, 2)(f8[:, :, ::1], i8[::1], f8[:, ::1], f8[::1], i8, i8, i8[::1], i8, "
@@ -76,7 +81,7 @@ for _tag, _e in _ENTRIES.items():
 # every file whose text the kernels are compiled from, from the project root (the tables they
 # read as constants included)
 SOURCES = (
-    "tsvdag/voxel_kernel.py", "tsvdag/symvox_kernel.py", "tsvdag/_stdsort.py", "tsvdag/order_kernels.py",
+    "tsvdag/voxel_kernel.py", "tsvdag/symvox_kernel.py", "tsvdag/_stdsort.py", "tsvdag/build_kernels.py",
     "tsvdag/triangle_table.py", "tsvdag/kernels.py",
     "search/level_kernels.py", "search/window_hash.py", "search/window_keys.py", "search/cube_maps.py",
     "groups/_cube.py",

@@ -121,7 +121,7 @@ def build_quad_svdag(grid) -> QuadDAG:
     leaves = masks[first]
     levels = []
     for _ in range(2, top + 1):
-        keys, rows = group_children(keys, ids, SLOT_BITS)
+        keys, rows, _ = group_children(keys, ids, SLOT_BITS)
         first, ids = distinct_rows(rows)
         levels.append(np.ascontiguousarray(rows[first]))
     return QuadDAG(r, leaves, tuple(levels))

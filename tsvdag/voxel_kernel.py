@@ -63,6 +63,53 @@ def _edges(table, t, axis, q1, q2):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _passes(table, t, b, q1, q2):
+    return (q1 * table[t, b] + q2 * table[t, b + 1]) + table[t, b + 2] >= 0
+
+
+@njit(cache=True, nogil=True)
+def _row_span(table, t, axis, q2, lo, hi):
+    """The columns q1 in [lo, hi] of row q2 that pass :func:`_edges` (empty: first > last).
+
+    Each of the three edge tests is a float32 expression monotone in q1 (rounding is monotone,
+    so ``q1 * a`` then ``+ c`` keep the order), so the columns passing it are a ray of q1 and
+    those passing all three an interval: its ends are found by stepping the exact test from
+    the real root, ``-(q2 * b + c) / a`` in float64, a step or two away. Bit for bit the
+    columns :func:`_edges` keeps, without testing each column of the triangle's box."""
+    if table[t, HAS_PLANE + axis] == 0:
+        return lo, hi
+    first, last = lo, hi
+    for e in range(3):
+        b = EDGES + 9 * axis + 3 * e
+        a = table[t, b]
+        if a == 0:  # the test does not depend on q1
+            if not _passes(table, t, b, np.float32(first), q2):
+                return lo, lo - 1
+            continue
+        root = -(np.float64(q2) * np.float64(table[t, b + 1]) + np.float64(table[t, b + 2])) / np.float64(a)
+        if not math.isfinite(root):  # (NaN: no column passes, found by stepping)
+            root = np.float64(first) if a > 0 else np.float64(last)
+        root = min(max(root, np.float64(first - 1)), np.float64(last + 1))
+        if a > 0:  # passes from some q1 on
+            q = min(max(math.ceil(root), first), last + 1)
+            while q > first and _passes(table, t, b, np.float32(q - 1), q2):
+                q -= 1
+            while q <= last and not _passes(table, t, b, np.float32(q), q2):
+                q += 1
+            first = q
+        else:  # passes up to some q1
+            q = max(min(math.floor(root), last), first - 1)
+            while q < last and _passes(table, t, b, np.float32(q + 1), q2):
+                q += 1
+            while q >= first and not _passes(table, t, b, np.float32(q), q2):
+                q -= 1
+            last = q
+        if first > last:
+            return lo, lo - 1
+    return first, last
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _spread3(v):
     v = np.uint64(v) & np.uint64(0x1FFFFF)
     v = (v | (v << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
@@ -123,59 +170,59 @@ def emit_voxels(
         offset = (n0 * np.float64(v[t, 0, 0]) + n1 * np.float64(v[t, 0, 1])) + n2 * np.float64(v[t, 0, 2])
         spread = 0.5 * (abs(n_a1) + abs(n_a2)) / abs(n_ax) if conservative else 0.0
         major_t = tile_major | np.uint64(faces[t])
-        # the columns row by row (u fastest): a division per column costs ~1/4 of the voxelizer
-        u, w = (u0 + col0 % nu, w0 + col0 // nu) if col0 < ncols else (u0, w0)
-        for c in range(col0, ncols):
-            if n_out + MAX_DEPTHS > capacity:
-                return n_out, t, c
-            cu, cw = u, w
-            u += 1
-            if u > u1:
-                u, w = u0, w + 1
-            u_f, w_f = np.float32(cu), np.float32(cw)
-            if not _edges(table, t, axis, u_f, w_f):
-                continue
-            depth = ((offset - n_a1 * (cu + 0.5)) - n_a2 * (cw + 0.5)) / n_ax
-            first = max(math.ceil(((depth - spread) - 1.0) - margin), d_first)
-            last = min(math.floor((depth + spread) + margin), d_last)
-            for d in range(first, last + 1):
-                if axis == 0:
-                    x, y, z = d, cu, cw
-                elif axis == 1:
-                    x, y, z = cw, d, cu
-                else:
-                    x, y, z = cu, cw, d
-                px, py, pz = np.float32(x), np.float32(y), np.float32(z)
-                dot = (table[t, NRM] * px + table[t, NRM + 1] * py) + table[t, NRM + 2] * pz
-                if not (dot + table[t, D1]) * (dot + table[t, D2]) <= 0:
-                    continue
-                pa = (px, py, pz)
-                b1, b2 = _other(a1)
-                if not _edges(table, t, a1, pa[b1], pa[b2]):
-                    continue
-                b1, b2 = _other(a2)
-                if not _edges(table, t, a2, pa[b1], pa[b2]):
-                    continue
-                gx, gy, gz = x + corner[0], y + corner[1], z + corner[2]
-                key = _spread3(gx >> 2) | (_spread3(gy >> 2) << np.uint64(1)) | (_spread3(gz >> 2) << np.uint64(2))
-                # the voxel's bit in its brick: the Morton code of (x, y, z) & 3
-                bit = (gx & 1) | ((gy & 1) << 1) | ((gz & 1) << 2) | ((gx & 2) << 2) | ((gy & 2) << 3) | ((gz & 2) << 4)
-                mask = np.uint64(1) << np.uint64(bit)
-                time = (np.uint64(z) << np.uint64(32)) | (np.uint64(y) << np.uint64(16)) | np.uint64(x)
-                e = n_out - 1  # neighbours share a brick, so the last entry is the likeliest
-                if not (n_out and keys[e] == key):
-                    s = (key * _MIX) >> shift
-                    while slots[s] >= 0 and keys[slots[s]] != key:
-                        s = (s + np.uint64(1)) & slot_mask
-                    e = slots[s]
-                    if e < 0:
-                        slots[s] = n_out
-                        keys[n_out], masks[n_out], major[n_out], minor[n_out] = key, mask, major_t, time
-                        n_out += 1
-                        continue
-                masks[e] |= mask
-                if major_t < major[e] or (major_t == major[e] and time < minor[e]):
-                    major[e], minor[e] = major_t, time
+        # row by row, only the columns of the row that pass the 2D edge test (:func:`_row_span`);
+        # ``start`` resumes at the column (u, w) = (u0 + col0 % nu, w0 + col0 // nu)
+        if ncols > 0:
+            ru, rw = u0 + col0 % nu, w0 + col0 // nu
+            for cw in range(rw, w1 + 1):
+                w_f = np.float32(cw)
+                first_u, last_u = _row_span(table, t, axis, w_f, u0, u1)
+                for cu in range(max(first_u, ru) if cw == rw else first_u, last_u + 1):
+                    if n_out + MAX_DEPTHS > capacity:
+                        return n_out, t, (cw - w0) * nu + (cu - u0)
+                    depth = ((offset - n_a1 * (cu + 0.5)) - n_a2 * (cw + 0.5)) / n_ax
+                    first = max(math.ceil(((depth - spread) - 1.0) - margin), d_first)
+                    last = min(math.floor((depth + spread) + margin), d_last)
+                    for d in range(first, last + 1):
+                        if axis == 0:
+                            x, y, z = d, cu, cw
+                        elif axis == 1:
+                            x, y, z = cw, d, cu
+                        else:
+                            x, y, z = cu, cw, d
+                        px, py, pz = np.float32(x), np.float32(y), np.float32(z)
+                        dot = (table[t, NRM] * px + table[t, NRM + 1] * py) + table[t, NRM + 2] * pz
+                        if not (dot + table[t, D1]) * (dot + table[t, D2]) <= 0:
+                            continue
+                        pa = (px, py, pz)
+                        b1, b2 = _other(a1)
+                        if not _edges(table, t, a1, pa[b1], pa[b2]):
+                            continue
+                        b1, b2 = _other(a2)
+                        if not _edges(table, t, a2, pa[b1], pa[b2]):
+                            continue
+                        gx, gy, gz = x + corner[0], y + corner[1], z + corner[2]
+                        key = _spread3(gx >> 2) | (_spread3(gy >> 2) << np.uint64(1))
+                        key |= _spread3(gz >> 2) << np.uint64(2)
+                        # the voxel's bit in its brick: the Morton code of (x, y, z) & 3
+                        bit = (gx & 1) | ((gy & 1) << 1) | ((gz & 1) << 2)
+                        bit |= ((gx & 2) << 2) | ((gy & 2) << 3) | ((gz & 2) << 4)
+                        mask = np.uint64(1) << np.uint64(bit)
+                        time = (np.uint64(z) << np.uint64(32)) | (np.uint64(y) << np.uint64(16)) | np.uint64(x)
+                        e = n_out - 1  # neighbours share a brick, so the last entry is the likeliest
+                        if not (n_out and keys[e] == key):
+                            s = (key * _MIX) >> shift
+                            while slots[s] >= 0 and keys[slots[s]] != key:
+                                s = (s + np.uint64(1)) & slot_mask
+                            e = slots[s]
+                            if e < 0:
+                                slots[s] = n_out
+                                keys[n_out], masks[n_out], major[n_out], minor[n_out] = key, mask, major_t, time
+                                n_out += 1
+                                continue
+                        masks[e] |= mask
+                        if major_t < major[e] or (major_t == major[e] and time < minor[e]):
+                            major[e], minor[e] = major_t, time
         col0 = 0
     return n_out, table.shape[0], 0
 

@@ -120,6 +120,9 @@ def tile_origins(resolution: int, size: int) -> np.ndarray:
     return morton.decode(np.arange(per_axis**3, dtype=np.uint64)) * size
 
 
+DIRECT_BOXES = 16  # boxes tested face by face (a one-tile build's, the authors' 8 tiles of it)
+
+
 def _near_boxes(lo: np.ndarray, hi: np.ndarray, origins: np.ndarray, size: int) -> list[np.ndarray]:
     """For each box [o, o + size)³ (origins int64 (n, 3), multiples of a power-of-two size), the
     increasing indices, int64, of the bounding boxes lo, hi (float (F, 3)) that touch it with the
@@ -128,11 +131,14 @@ def _near_boxes(lo: np.ndarray, hi: np.ndarray, origins: np.ndarray, size: int) 
     Binned rather than tested box by box: with o = k * size, a bounding box meets the cells
     k in [ceil((lo - 1) / size) - 1, floor((hi + 1) / size)] per axis, exactly the comparisons
     above (float32 bounds are exact in float64 and so are these steps for a power-of-two size),
-    so the work is the number of (face, box) pairs. NaN bounds touch nothing.
+    so the work is the number of (face, box) pairs. NaN bounds touch nothing. Up to
+    DIRECT_BOXES boxes the comparisons themselves are cheaper (one pass per box).
     """
     n = origins.shape[0]
     if n == 0:
         return []
+    if n <= DIRECT_BOXES:
+        return [np.flatnonzero(np.all((hi >= o - 1) & (lo <= o + size + 1), axis=1)) for o in origins]
     cells = origins // size
     cmin, cmax = cells.min(axis=0), cells.max(axis=0)
     lo64, hi64 = lo.astype(np.float64), hi.astype(np.float64)
