@@ -587,7 +587,7 @@ def console() -> int:
 
 
 M_ARENA_MAX, M_MMAP_THRESHOLD = -8, -3  # glibc's mallopt parameters
-MMAP_THRESHOLD = 128 << 10  # glibc's initial value, held fixed
+MMAP_THRESHOLD = 1 << 20  # held fixed (glibc starts at 128 KiB and raises it up to 32 MiB)
 
 
 def _tune_malloc() -> None:
@@ -599,8 +599,10 @@ def _tune_malloc() -> None:
       mark (bunny 2048³: 136 -> 121 MiB, same speed: the threads spend their time in kernels);
     - a fixed mmap threshold: glibc raises it to the size of each mmapped block freed (up to
       32 MiB), after which arrays of that size come from the heap, whose pages stay resident
-      once freed; held at its initial 128 KiB, every large array is unmapped when freed
-      (bunny 2048³: 122-127 -> 107 MiB)."""
+      once freed; held at 1 MiB, every large array is unmapped when freed (bunny 2048³:
+      122-127 -> 102 MiB). Not lower: each mmapped block is fresh pages the kernel zeroes, and
+      at glibc's initial 128 KiB the many mid-sized arrays of the size table paid for that
+      (bunny 2048³: its 0.28 s took 0.33-0.43 s, for 2 MiB less)."""
     if not sys.platform.startswith("linux"):
         return
     import ctypes
