@@ -1,4 +1,5 @@
-"""Kernels of the search (paper §3.3–§4.2), vectorised numpy and, for translations, numba:
+"""Kernels of the search (paper §3.3–§4.2), vectorised numpy and compiled numba
+(:mod:`search.level_kernels`, :mod:`search.window_hash`, served by :mod:`search.compiled`):
 canonical forms of a level under a group (:mod:`search.canonical`, :mod:`search.symmetric` for
 all 8!), item stabilizers (:mod:`search.stabilizers`), the 2³ byte tables (:mod:`search.bytes`),
 group elements applied to leaves (:mod:`search.transform_ops`), the cube transforms as

@@ -43,3 +43,10 @@ def test_a_hash_collision_is_decided_by_the_rows_themselves(monkeypatch):
     first, inverse = level_kernels.distinct_rows.py_func(rows.view(np.uint64).reshape(500, 4))
     assert (first.tolist(), inverse.tolist()) == _oracle(rows)
     np.testing.assert_array_equal(rows[first][inverse], rows)
+
+
+def test_sorted_distinct_is_np_unique():
+    rng = np.random.default_rng(2)
+    for n, high in ((0, 1), (1, 3), (1000, 7), (5000, 1 << 40)):
+        values = rng.integers(0, high, n)
+        np.testing.assert_array_equal(dr.sorted_distinct(values), np.unique(values))

@@ -89,3 +89,16 @@ def test_an_out_file_that_cannot_hold_the_method_is_refused_before_the_build(tmp
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "--out writes .svo files, which hold plain SVDAGs" in err, err
     assert not (tmp_path / "x.svo").exists()
+
+
+def test_a_scheduler_that_refuses_us_is_one_error_line(monkeypatch):
+    """Dask raises TypeError for a tls:// scheduler without the client's TLS settings (and
+    OSError for one that does not answer): one line naming the address, with the way out."""
+    import distributed
+
+    def refuse(address, timeout):
+        raise TypeError("TLS expects a `ssl_context` argument of type ssl.SSLContext")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+    with one_line_error("cannot connect to the Dask scheduler tls://10.0.0.1:8786: TLS expects"):
+        Engine("tls://10.0.0.1:8786", None, 2)  # (a one-task job would run here, without it)

@@ -75,7 +75,11 @@ class Engine:
             self.pids += [pid for _, pid in sorted(self.client.run(os.getpid).items())]
             self.pids += sorted(set(self.client.run(os.getppid).values()) - {os.getpid()})
         else:  # an address (check_scheduler)
-            self.client = Client(scheduler, timeout=30)
+            try:
+                self.client = Client(scheduler, timeout=30)
+            except (OSError, TypeError, ValueError) as e:  # Dask says "TypeError" for a missing TLS setting
+                hint = " (a tls:// scheduler needs Dask's TLS settings: README, cluster)" if "TLS" in str(e) else ""
+                raise TsvdagInputError(f"cannot connect to the Dask scheduler {scheduler}: {e}{hint}") from None
         self.kind = scheduler
         self.dashboard = self.client.dashboard_link
 
