@@ -26,6 +26,7 @@ keeps a cold build free of numba's and JAX's imports.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -292,20 +293,18 @@ def _smallest_images(group, occupancy: np.ndarray, positions: np.ndarray, prefix
     stab = np.zeros((n, (order + 7) // 8), np.uint8)
     kernel("smallest_images")(
         np.ascontiguousarray(occupancy, np.uint8), np.asarray(positions, np.int64), depth, start, members,
-        _inverse_perms(group), _table(group), np.ascontiguousarray(group.inverse, np.int32), *keys,
-        best, g_star, stab,
+        *_group_tables(group), *keys, best, g_star, stab,
     )  # fmt: skip
     return best, g_star, stab
 
 
-def _inverse_perms(group) -> np.ndarray:
-    """int64 (|G|·S,): [g·S + j] = g⁻¹(j), the source slot of image position j."""
-    return np.argsort(group.perms, axis=1).astype(np.int64).ravel()
-
-
-def _table(group) -> np.ndarray:
-    """The composition table flattened, int32 (|G|·|G|,): [a·|G| + b] = a∘b."""
-    return np.ascontiguousarray(group.table, np.int32).ravel()
+@functools.lru_cache(maxsize=8)
+def _group_tables(group) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The group as the kernel reads it, made once per group (not per chunk): int64 (|G|·S,)
+    [g·S + j] = g⁻¹(j), the source slot of image position j; the composition table int32
+    (|G|·|G|,) [a·|G| + b] = a∘b; the inverses int32 (|G|,)."""
+    inv_perm = np.argsort(group.perms, axis=1).astype(np.int64).ravel()
+    return inv_perm, np.ascontiguousarray(group.table, np.int32).ravel(), np.ascontiguousarray(group.inverse, np.int32)
 
 
 def _occupancy(nonempty: np.ndarray) -> np.ndarray:
@@ -391,7 +390,7 @@ def _node_keys(group, cid, t, stab, reps) -> tuple:
     # an empty slot reads an appended row of zeros instead of its stabilizer's: key 0, no mask
     values = np.concatenate([reps.ravel(), np.zeros(order, reps.dtype)]).astype(np.int64)
     row = np.where(empty, values.shape[0] - order, stab.ravel().astype(np.int64) * order)
-    return values, row, _table(group), np.ascontiguousarray(t, np.int32).ravel(), item_key
+    return values, row, _group_tables(group)[1], np.ascontiguousarray(t, np.int32).ravel(), item_key
 
 
 def canonicalise_nodes(

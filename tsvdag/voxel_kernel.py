@@ -50,21 +50,18 @@ def box_last(hi, upper):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _passes(table, t, b, q1, q2):
+    """One edge test: the edge's constants at ``table[t, b : b + 3]``."""
+    return (q1 * table[t, b] + q2 * table[t, b + 1]) + table[t, b + 2] >= 0
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _edges(table, t, axis, q1, q2):
     """Schwarz–Seidel edge tests in the plane orthogonal to ``axis`` at (q1, q2), float32."""
     if table[t, HAS_PLANE + axis] == 0:
         return True
     b = EDGES + 9 * axis
-    return (
-        (q1 * table[t, b] + q2 * table[t, b + 1]) + table[t, b + 2] >= 0
-        and (q1 * table[t, b + 3] + q2 * table[t, b + 4]) + table[t, b + 5] >= 0
-        and (q1 * table[t, b + 6] + q2 * table[t, b + 7]) + table[t, b + 8] >= 0
-    )
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _passes(table, t, b, q1, q2):
-    return (q1 * table[t, b] + q2 * table[t, b + 1]) + table[t, b + 2] >= 0
+    return _passes(table, t, b, q1, q2) and _passes(table, t, b + 3, q1, q2) and _passes(table, t, b + 6, q1, q2)
 
 
 @njit(cache=True, nogil=True)
